@@ -1,0 +1,50 @@
+//! What to render: a scene file, a built-in demo, or volume files.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use lumivol_core::demo::{DEMOS, demo_scene};
+use lumivol_core::load::load_volume;
+use lumivol_core::scene_file::load_scene;
+use lumivol_core::{Scene, SceneVolume};
+
+/// The scene arguments shared by `render` (and later `bench` and `view`).
+#[derive(Args, Debug)]
+pub struct SceneArgs {
+    /// A scene file (.json), or volume files (.nii, .nii.gz, .raw with a sidecar).
+    pub inputs: Vec<PathBuf>,
+    /// A built-in scene instead of files: pair (default when nothing is given), mni.
+    #[arg(long, value_name = "NAME")]
+    pub demo: Option<String>,
+}
+
+impl SceneArgs {
+    /// Builds the scene. Volume files get a preset chosen from their value range and a
+    /// camera that frames them all.
+    pub fn scene(&self) -> Result<Scene> {
+        let is_scene_file = |p: &PathBuf| {
+            let n = p.to_string_lossy().to_ascii_lowercase();
+            n.ends_with(".json") && !n.ends_with(".raw.json")
+        };
+        match (&self.demo, self.inputs.as_slice()) {
+            (Some(_), [_, ..]) => bail!("give either --demo or input files, not both"),
+            (Some(name), []) => Ok(demo_scene(name)?),
+            (None, []) => Ok(demo_scene(DEMOS[0])?),
+            (None, [one]) if is_scene_file(one) => Ok(load_scene(one)?),
+            (None, files) => {
+                let mut vols = Vec::new();
+                for f in files {
+                    if is_scene_file(f) {
+                        bail!("{}: a scene file must be the only input", f.display());
+                    }
+                    vols.push(SceneVolume::new_auto(Arc::new(load_volume(f)?)));
+                }
+                let scene = Scene::with_auto_camera(vols);
+                scene.validate()?;
+                Ok(scene)
+            }
+        }
+    }
+}

@@ -1,0 +1,53 @@
+//! `lumivol`: render volumes headlessly (CPU reference now, GPU with `lumivol-render`),
+//! inspect volume files and compare images.
+
+mod compare_cmd;
+mod info_cmd;
+mod inputs;
+mod render_cmd;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Multi-volume rendering with shadows and scattered light (Phong, L1, L2) and a
+/// path-traced ground truth.
+#[derive(Parser)]
+#[command(name = "lumivol", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file, a built-in demo or volume files to PNG (sRGB) or EXR (linear).
+    Render(render_cmd::RenderArgs),
+    /// Print one JSON object per volume file: dims, datatype, spacing, range, affine, bounds.
+    Info(info_cmd::InfoArgs),
+    /// Compare an EXR against a reference EXR: one JSON line of error measures.
+    Compare(compare_cmd::CompareArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            // Help and version are not errors; everything else is bad input.
+            return if e.use_stderr() { ExitCode::from(1) } else { ExitCode::SUCCESS };
+        }
+    };
+    let result = match cli.command {
+        Command::Render(a) => render_cmd::run(a),
+        Command::Info(a) => info_cmd::run(a),
+        Command::Compare(a) => compare_cmd::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

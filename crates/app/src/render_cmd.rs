@@ -1,0 +1,173 @@
+//! `lumivol render …`
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use lumivol_core::march::{Method, render};
+use lumivol_core::path::{PathSettings, render_path};
+use lumivol_core::prepared::PreparedScene;
+use serde_json::json;
+
+use crate::inputs::SceneArgs;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Local Blinn–Phong/HG shading, no shadows.
+    Phong,
+    /// Shadow rays through all volumes (single scattering).
+    L1,
+    /// L1 plus the paper's gradient-guided scatter approximation.
+    L2,
+    /// Monte Carlo path tracing (ground truth).
+    Path,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// The CPU reference (rayon).
+    Cpu,
+    /// The wgpu compute renderer.
+    Gpu,
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Shading model.
+    #[arg(long, value_enum, default_value = "l2")]
+    method: MethodArg,
+    /// Where to render.
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: Backend,
+    /// Image size in pixels.
+    #[arg(long, default_value = "512x384", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Paths per pixel (path method).
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    /// Scattering events per path: 0 = unlimited (Russian roulette after 16),
+    /// 1 = single scattering (path method).
+    #[arg(long, default_value_t = 0)]
+    max_depth: u32,
+    /// Seed of the jitter and path sampling (overrides the scene's settings.seed).
+    #[arg(long)]
+    seed: Option<u32>,
+    /// Primary step in mm (overrides settings.step_mm).
+    #[arg(long)]
+    step_mm: Option<f32>,
+    /// Shadow step in mm (overrides settings.shadow_step_mm).
+    #[arg(long)]
+    shadow_step_mm: Option<f32>,
+    /// Output image: .png (sRGB) or .exr (linear f32 RGBA).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the path tracer's per-pixel standard error to this EXR.
+    #[arg(long)]
+    std_err_out: Option<PathBuf>,
+}
+
+fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;
+    let parse = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("{v:?}: {e}"));
+    let (w, h) = (parse(w)?, parse(h)?);
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("each side must be 1 to 16384 pixels, got {w}x{h}"));
+    }
+    Ok((w, h))
+}
+
+pub fn run(args: RenderArgs) -> Result<()> {
+    if args.backend == Backend::Gpu {
+        bail!(
+            "--backend gpu is not available yet: the wgpu kernels arrive with lumivol-render's \
+             GPU renderer; use --backend cpu"
+        );
+    }
+    let ext = args
+        .out
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if !matches!(ext.as_deref(), Some("png" | "exr")) {
+        bail!("--out {}: the file name must end in .png or .exr", args.out.display());
+    }
+    if args.method == MethodArg::Path && args.spp == 0 {
+        bail!("--spp must be at least 1");
+    }
+    let mut scene = args.scene.scene()?;
+    if let Some(seed) = args.seed {
+        scene.settings.seed = seed;
+    }
+    if let Some(s) = args.step_mm {
+        scene.settings.step_mm = s;
+    }
+    if let Some(s) = args.shadow_step_mm {
+        scene.settings.shadow_step_mm = s;
+    }
+    scene.settings.validate()?;
+    let (w, h) = args.size;
+    let prepared = PreparedScene::new(&scene);
+    let bar = progress_bar(h as u64);
+    let tick = |rows: u32| bar.set_position(rows as u64);
+    let start = Instant::now();
+    let (image, std_err) = match args.method {
+        MethodArg::Path => {
+            let ps = PathSettings {
+                spp: args.spp,
+                max_depth: args.max_depth,
+            };
+            let r = render_path(&prepared, ps, w, h, &tick);
+            (r.mean, Some(r.std_err))
+        }
+        m => {
+            let method = match m {
+                MethodArg::Phong => Method::Phong,
+                MethodArg::L1 => Method::L1,
+                _ => Method::L2,
+            };
+            (render(&prepared, method, w, h, &tick), None)
+        }
+    };
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    bar.finish_and_clear();
+    image.save(&args.out)?;
+    if let Some(p) = &args.std_err_out {
+        match &std_err {
+            Some(e) => e.save(p)?,
+            None => bail!("--std-err-out is only produced by --method path"),
+        }
+    }
+    let method = format!("{:?}", args.method).to_lowercase();
+    println!(
+        "{}",
+        json!({
+            "out": args.out.display().to_string(),
+            "method": method,
+            "backend": "cpu",
+            "size": [w, h],
+            "volumes": prepared.volumes.len(),
+            "render_ms": (ms * 10.0).round() / 10.0,
+            "threads": rayon_threads(),
+        })
+    );
+    Ok(())
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+fn progress_bar(rows: u64) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(rows), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} rendering [{bar:40}] {pos}/{len} rows, {eta} left")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
+}

@@ -1,0 +1,130 @@
+//! Built-in scenes that need no files.
+//!
+//! - `pair` (the default): a Marschner–Lobb field and an ellipsoidal shell, two
+//!   procedural volumes with different spacings, a rotation, one flipped axis and an
+//!   offset, intersecting in world space.
+//! - `mni`: the MNI152 T1 template and the FA map in MNI space (shipped in `assets/mni`
+//!   and compiled into the binary), the paper's MRI + DTI case.
+
+use std::f32::consts::PI;
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+
+use crate::error::{Error, Result};
+use crate::nifti_io::read_nifti;
+use crate::scene::{Scene, SceneVolume};
+use crate::transfer::{ControlPoint, TransferFunction};
+use crate::volume::{VolumeData, Voxels};
+
+/// The names [`demo_scene`] knows; the first is the default.
+pub const DEMOS: &[&str] = &["pair", "mni"];
+
+/// The built-in scene `name`.
+pub fn demo_scene(name: &str) -> Result<Scene> {
+    match name {
+        "pair" => Ok(pair_scene()),
+        "mni" => mni_scene(),
+        other => Err(Error::invalid(
+            "--demo",
+            format!("unknown demo {other:?}; known demos: {}", DEMOS.join(", ")),
+        )),
+    }
+}
+
+/// The Marschner–Lobb test signal on `[−1,1]³` (f_M = 6, α = 0.25), values in `[0,1]`.
+pub fn marschner_lobb(p: Vec3) -> f32 {
+    let (fm, alpha) = (6.0, 0.25);
+    let r = (p.x * p.x + p.y * p.y).sqrt();
+    let rho_r = (2.0 * PI * fm * (PI * r / 2.0).cos()).cos();
+    (1.0 - (PI * p.z / 2.0).sin() + alpha * (1.0 + rho_r)) / (2.0 * (1.0 + alpha))
+}
+
+/// `n³` voxels of the Marschner–Lobb field at `spacing` mm, centred on the origin and
+/// turned 25° about z. f32 voxels.
+pub fn marschner_lobb_volume(n: u32, spacing: f32) -> VolumeData {
+    let mut v = Vec::with_capacity((n * n * n) as usize);
+    let c = (n as f32 - 1.0) / 2.0;
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let p = (Vec3::new(i as f32, j as f32, k as f32) - c) / c;
+                v.push(marschner_lobb(p));
+            }
+        }
+    }
+    let affine = Mat4::from_rotation_z(25f32.to_radians())
+        * Mat4::from_scale(Vec3::splat(spacing))
+        * Mat4::from_translation(Vec3::splat(-c));
+    VolumeData::new("marschner-lobb", [n; 3], Voxels::F32(v), affine).expect("valid demo volume")
+}
+
+/// An ellipsoidal shell of u8 voxels (peak 220) filling `dims`, placed with its x axis
+/// flipped, anisotropic `spacing` (mm) and its centre at `centre` (mm).
+pub fn shell_volume(dims: [u32; 3], spacing: Vec3, centre: Vec3) -> VolumeData {
+    let mut v = Vec::with_capacity(dims.iter().product::<u32>() as usize);
+    let half = Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32) / 2.0;
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                let q = (Vec3::new(i as f32, j as f32, k as f32) + 0.5 - half) / half;
+                let d = (q.length() - 0.72) / 0.09;
+                v.push((220.0 * (-d * d).exp()) as u8);
+            }
+        }
+    }
+    let c = Vec3::new(dims[0] as f32 - 1.0, dims[1] as f32 - 1.0, dims[2] as f32 - 1.0) / 2.0;
+    let affine = Mat4::from_translation(centre)
+        * Mat4::from_scale(Vec3::new(-spacing.x, spacing.y, spacing.z))
+        * Mat4::from_translation(-c);
+    VolumeData::new("shell", dims, Voxels::U8(v), affine).expect("valid demo volume")
+}
+
+fn pair_scene() -> Scene {
+    let ml = Arc::new(marschner_lobb_volume(64, 1.25));
+    let shell = Arc::new(shell_volume([56, 48, 60], Vec3::new(1.4, 1.6, 1.3), Vec3::new(25.0, 10.0, 5.0)));
+    let cp = |s, color, opacity, scatter| ControlPoint {
+        s,
+        color,
+        opacity,
+        scatter,
+    };
+    let ml_tf = TransferFunction::new(
+        vec![
+            cp(0.0, [0.0; 3], 0.0, 0.0),
+            cp(0.45, [0.95, 0.6, 0.3], 0.0, 0.3),
+            cp(0.55, [0.95, 0.65, 0.35], 0.5, 0.3),
+            cp(1.0, [1.0, 0.85, 0.6], 0.9, 0.2),
+        ],
+        1.0,
+    )
+    .expect("valid demo TF");
+    let mut a = SceneVolume::new(ml, ml_tf);
+    a.window = [0.0, 1.0];
+    let mut b = SceneVolume::new(shell, TransferFunction::preset("translucent").expect("preset"));
+    b.window = [0.0, 220.0];
+    let mut scene = Scene::with_auto_camera(vec![a, b]);
+    scene.light.direction = [0.5, -0.3, 0.8];
+    scene
+}
+
+const T1_GZ: &[u8] = include_bytes!("../../../assets/mni/t1.nii.gz");
+const FA_GZ: &[u8] = include_bytes!("../../../assets/mni/fa.nii.gz");
+
+fn mni_scene() -> Result<Scene> {
+    let load = |name: &str, bytes: &'static [u8]| {
+        read_nifti(Path::new(name), bytes, bytes.len() as u64).map(Arc::new)
+    };
+    let t1 = load("assets/mni/t1.nii.gz", T1_GZ)?;
+    let fa = load("assets/mni/fa.nii.gz", FA_GZ)?;
+    let mut a = SceneVolume::new(t1, TransferFunction::preset("mri-t1")?);
+    a.name = "mni-t1".into();
+    a.window = [0.0, 110.0];
+    let mut b = SceneVolume::new(fa, TransferFunction::preset("fa")?);
+    b.name = "mni-fa".into();
+    b.window = [0.0, 1.0];
+    let mut scene = Scene::with_auto_camera(vec![a, b]);
+    scene.light.direction = [0.3, -0.6, 0.75];
+    Ok(scene)
+}

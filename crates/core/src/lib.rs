@@ -1,0 +1,43 @@
+//! CPU reference math for lumivol.
+//!
+//! Everything a frame needs, written as small named functions that the WGSL kernels in
+//! `shaders/` mirror one for one: sampling and classification of volumes placed by their
+//! affines in world millimetres, gradients, the Henyey–Greenstein phase function, the
+//! Phong / L1 / L2 source terms, front-to-back compositing, and a Monte Carlo path tracer
+//! used as ground truth. See `docs/method.md` for the model these functions implement.
+//!
+//! No GPU code lives here.
+
+pub mod camera;
+pub mod compare;
+pub mod demo;
+pub mod error;
+pub mod gradient;
+pub mod image;
+pub mod light;
+pub mod load;
+pub mod majorant;
+pub mod march;
+pub mod nifti_io;
+pub mod path;
+pub mod phase;
+pub mod prepared;
+pub mod raw_io;
+pub mod rng;
+pub mod scene;
+pub mod scene_file;
+pub mod settings;
+pub mod shading;
+pub mod transfer;
+pub mod traversal;
+pub mod volume;
+
+pub use camera::Camera;
+pub use error::{Error, Result};
+pub use image::Image;
+pub use light::Light;
+pub use march::Method;
+pub use scene::{Scene, SceneVolume};
+pub use settings::RenderSettings;
+pub use transfer::TransferFunction;
+pub use volume::{VolumeData, Voxels};

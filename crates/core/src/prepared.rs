@@ -1,0 +1,108 @@
+//! A scene made ready to render: matrices inverted, transfer functions baked, majorant
+//! grids built. This is exactly what the GPU renderer uploads as uniforms and tables.
+
+use glam::{Mat3, Mat4, Vec3};
+
+use crate::camera::CameraFrame;
+use crate::majorant::MajorantGrid;
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
+use crate::transfer::Lut;
+use crate::volume::{VolumeData, sample_trilinear};
+
+/// One visible volume, ready to sample.
+pub struct PreparedVolume<'a> {
+    /// The voxels and their placement.
+    pub data: &'a VolumeData,
+    /// Index coordinates from world millimetres.
+    pub index_from_world: Mat4,
+    /// Turns an index-space gradient into a world-space one (per mm): the transpose of
+    /// the inverse of the affine's linear part.
+    pub gradient_to_world: Mat3,
+    /// Lower end of the value window (physical units).
+    pub window_lo: f32,
+    /// 1 / (window width).
+    pub window_inv_width: f32,
+    /// The baked transfer function.
+    pub lut: Lut,
+    /// Multiplies the LUT's extinction.
+    pub density: f32,
+    /// A conservative per-brick bound of extinction, for empty-space skipping and delta
+    /// tracking.
+    pub majorant: MajorantGrid,
+}
+
+/// A scene ready to render.
+pub struct PreparedScene<'a> {
+    /// The visible volumes, in scene order.
+    pub volumes: Vec<PreparedVolume<'a>>,
+    /// The camera's frame.
+    pub camera: CameraFrame,
+    /// Unit direction towards the light.
+    pub light_dir: Vec3,
+    /// Light irradiance, rgb.
+    pub irradiance: Vec3,
+    /// Ambient radiance, rgb.
+    pub ambient: Vec3,
+    /// Quality settings.
+    pub settings: RenderSettings,
+}
+
+impl<'a> PreparedScene<'a> {
+    /// Prepares every visible volume of `scene`.
+    pub fn new(scene: &'a Scene) -> Self {
+        let volumes = scene
+            .volumes
+            .iter()
+            .filter(|v| v.visible)
+            .map(|v| {
+                let index_from_world = v.data.world_from_index.inverse();
+                let gradient_to_world = Mat3::from_mat4(index_from_world).transpose();
+                let lut = v.transfer_function.bake();
+                let window_lo = v.window[0];
+                let window_inv_width = 1.0 / (v.window[1] - v.window[0]);
+                let majorant =
+                    MajorantGrid::build(&v.data, window_lo, window_inv_width, &lut, v.density_scale);
+                PreparedVolume {
+                    data: &v.data,
+                    index_from_world,
+                    gradient_to_world,
+                    window_lo,
+                    window_inv_width,
+                    lut,
+                    density: v.density_scale,
+                    majorant,
+                }
+            })
+            .collect();
+        PreparedScene {
+            volumes,
+            camera: scene.camera.frame(),
+            light_dir: scene.light.dir(),
+            irradiance: Vec3::from(scene.light.irradiance),
+            ambient: Vec3::from(scene.light.ambient),
+            settings: scene.settings,
+        }
+    }
+}
+
+impl PreparedVolume<'_> {
+    /// Index coordinates of world point `x`.
+    #[inline]
+    pub fn to_index(&self, x: Vec3) -> Vec3 {
+        self.index_from_world.transform_point3(x)
+    }
+
+    /// The windowed value `s ∈ [0,1]` at index coordinates `p` (post-interpolative:
+    /// the physical value is interpolated first, then windowed).
+    #[inline]
+    pub fn sample_s(&self, p: Vec3) -> f32 {
+        window(sample_trilinear(self.data, p), self.window_lo, self.window_inv_width)
+    }
+}
+
+/// Maps a physical value to `s ∈ [0,1]` through the window `[lo, lo + 1/inv_width]`.
+#[inline]
+pub fn window(value: f32, lo: f32, inv_width: f32) -> f32 {
+    ((value - lo) * inv_width).clamp(0.0, 1.0)
+}

@@ -1,0 +1,201 @@
+//! The scene model: volumes placed in world millimetres by their affines, each with a
+//! value window, a transfer function and a density scale, plus camera, light and
+//! quality settings.
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::light::Light;
+use crate::settings::RenderSettings;
+use crate::transfer::TransferFunction;
+use crate::volume::VolumeData;
+
+/// One volume as the scene shows it.
+#[derive(Clone, Debug)]
+pub struct SceneVolume {
+    /// A short label (file stem or demo name).
+    pub name: String,
+    /// The voxels and their placement; shared so a scene can be cloned cheaply.
+    pub data: Arc<VolumeData>,
+    /// Physical values `[lo, hi]` mapped to `s ∈ [0,1]`.
+    pub window: [f32; 2],
+    /// Maps `s` to albedo, opacity per reference length and scatter fraction.
+    pub transfer_function: TransferFunction,
+    /// Multiplies every extinction of this volume (1 = as the TF says).
+    pub density_scale: f32,
+    /// Hidden volumes are not rendered and take no memory on the GPU.
+    pub visible: bool,
+}
+
+/// How a volume that arrives without a transfer function is shown, chosen from its
+/// value range (see [`SceneVolume::new_auto`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AutoKind {
+    /// Hounsfield units: min below −500 and max above 500.
+    Ct,
+    /// A fraction in `[0, 1]` (FA maps, probabilities, masks).
+    Fraction,
+    /// Anything else: treated like an MRI intensity.
+    Intensity,
+}
+
+impl SceneVolume {
+    /// A visible volume with `tf`, a window over its full value range and density 1.
+    pub fn new(data: Arc<VolumeData>, transfer_function: TransferFunction) -> Self {
+        let [lo, hi] = data.value_range();
+        SceneVolume {
+            name: data.name.clone(),
+            window: [lo, if hi > lo { hi } else { lo + 1.0 }],
+            data,
+            transfer_function,
+            density_scale: 1.0,
+            visible: true,
+        }
+    }
+
+    /// A volume with a preset and window chosen from its value range:
+    /// CT (min < −500 and max > 500) → `ct-skin-bone` over [−1000, 2000] HU;
+    /// a fraction (0 ≤ min, max ≤ 1.01) → `fa` over [0, 1];
+    /// otherwise `mri-t1` over [min, 99.5th percentile].
+    pub fn new_auto(data: Arc<VolumeData>) -> Self {
+        let range = data.value_range();
+        let (kind, window) = auto_appearance(&data, range);
+        let preset = match kind {
+            AutoKind::Ct => "ct-skin-bone",
+            AutoKind::Fraction => "fa",
+            AutoKind::Intensity => "mri-t1",
+        };
+        let tf = TransferFunction::preset(preset).expect("built-in preset");
+        let mut v = SceneVolume::new(data, tf);
+        v.window = window;
+        v
+    }
+
+    /// Checks window and density; errors name `volumes[index]`.
+    pub fn validate(&self, index: usize) -> Result<()> {
+        let [lo, hi] = self.window;
+        if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+            return Err(Error::invalid(
+                format!("volumes[{index}].window"),
+                format!("must be two finite values with lo < hi, got [{lo}, {hi}]"),
+            ));
+        }
+        if !(self.density_scale.is_finite() && self.density_scale >= 0.0) {
+            return Err(Error::invalid(
+                format!("volumes[{index}].density_scale"),
+                format!("must be finite and non-negative, got {}", self.density_scale),
+            ));
+        }
+        self.transfer_function
+            .validate()
+            .map_err(|e| prefix(e, &format!("volumes[{index}].transfer_function")))
+    }
+}
+
+fn prefix(e: Error, p: &str) -> Error {
+    match e {
+        Error::Invalid { field, message } => Error::invalid(format!("{p}.{field}"), message),
+        other => other,
+    }
+}
+
+/// The preset kind and window for a volume with value range `range`.
+pub fn auto_appearance(data: &VolumeData, range: [f32; 2]) -> (AutoKind, [f32; 2]) {
+    let [lo, hi] = range;
+    if lo < -500.0 && hi > 500.0 {
+        (AutoKind::Ct, [-1000.0, 2000.0])
+    } else if lo >= 0.0 && hi <= 1.01 {
+        (AutoKind::Fraction, [0.0, 1.0])
+    } else {
+        let p = percentile(data, 0.995);
+        let top = if p > lo { p } else { lo + 1.0 };
+        (AutoKind::Intensity, [lo, top])
+    }
+}
+
+/// The `q`-quantile of the physical values, from a 4096-bin histogram over the range.
+fn percentile(data: &VolumeData, q: f32) -> f32 {
+    let [lo, hi] = data.value_range();
+    if hi <= lo {
+        return hi;
+    }
+    const BINS: usize = 4096;
+    let mut hist = vec![0u64; BINS];
+    let scale = (BINS - 1) as f32 / (hi - lo);
+    for i in 0..data.voxels.len() {
+        let v = data.voxels.get(i) * data.value_scale + data.value_offset;
+        hist[(((v - lo) * scale) as usize).min(BINS - 1)] += 1;
+    }
+    let target = (q as f64 * data.voxels.len() as f64) as u64;
+    let mut acc = 0;
+    for (b, &c) in hist.iter().enumerate() {
+        acc += c;
+        if acc >= target {
+            return lo + (b as f32 + 1.0) / scale;
+        }
+    }
+    hi
+}
+
+/// Everything one frame needs.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Volumes in draw order (order does not change the image: extinctions add).
+    pub volumes: Vec<SceneVolume>,
+    /// The pinhole camera.
+    pub camera: Camera,
+    /// The directional light and ambient radiance.
+    pub light: Light,
+    /// Step lengths and other quality settings.
+    pub settings: RenderSettings,
+}
+
+impl Scene {
+    /// A scene of `volumes` with the default light and settings and a camera that frames
+    /// all of them from the front-right-above.
+    pub fn with_auto_camera(volumes: Vec<SceneVolume>) -> Self {
+        let mut scene = Scene {
+            volumes,
+            camera: Camera::looking_at(Vec3::ZERO, Vec3::Z, 100.0, 30.0),
+            light: Light::default(),
+            settings: RenderSettings::default(),
+        };
+        scene.frame_all();
+        scene
+    }
+
+    /// Points the camera at the union of all volumes' world bounds, keeping its view
+    /// direction (or the default one).
+    pub fn frame_all(&mut self) {
+        if let Some((lo, hi)) = self.world_bounds() {
+            let dir = Vec3::new(0.35, -1.0, 0.3).normalize();
+            self.camera = Camera::framing(lo, hi, dir, self.camera.fov_y_deg);
+            self.camera.up = [0.0, 0.0, 1.0];
+        }
+    }
+
+    /// The world-space bounds (mm) of all visible volumes, or `None` when there are none.
+    pub fn world_bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.volumes
+            .iter()
+            .filter(|v| v.visible)
+            .map(|v| v.data.world_bounds())
+            .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
+    }
+
+    /// Checks every part; the error names the field (`volumes[1].window`, `light.direction`).
+    pub fn validate(&self) -> Result<()> {
+        if self.volumes.is_empty() {
+            return Err(Error::invalid("volumes", "the scene has no volumes"));
+        }
+        for (i, v) in self.volumes.iter().enumerate() {
+            v.validate(i)?;
+        }
+        self.camera.validate()?;
+        self.light.validate()?;
+        self.settings.validate()
+    }
+}

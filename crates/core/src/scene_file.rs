@@ -1,0 +1,141 @@
+//! The JSON scene file: volumes by path (relative to the scene file), transfer
+//! functions by preset name or as points, camera, light and settings.
+//!
+//! ```json
+//! {
+//!   "volumes": [
+//!     { "path": "t1.nii.gz", "transfer_function": "mri-t1", "window": [0, 110] },
+//!     { "path": "fa.nii.gz", "density_scale": 0.5,
+//!       "transfer_function": { "points": [
+//!         { "s": 0.2, "color": [1, 0.5, 0.1], "opacity": 0.0, "scatter": 0.5 },
+//!         { "s": 0.6, "color": [1, 0.8, 0.2], "opacity": 0.6, "scatter": 0.2 } ] } }
+//!   ],
+//!   "camera": { "position": [300, -400, 200], "target": [0, -18, 18] },
+//!   "light": { "direction": [0.4, 0.8, 0.6], "irradiance": [3, 3, 3] },
+//!   "settings": { "step_mm": 0.5 }
+//! }
+//! ```
+//! Everything but `volumes[].path` is optional: a missing window, transfer function or
+//! camera is chosen as for volumes given on the command line.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::light::Light;
+use crate::load::{load_volume, volume_name};
+use crate::scene::{Scene, SceneVolume};
+use crate::settings::RenderSettings;
+use crate::transfer::TransferFunction;
+
+/// A transfer function in a scene file: a preset's name or explicit points.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TfSpec {
+    /// One of [`crate::transfer::PRESETS`].
+    Preset(String),
+    /// Control points (and optionally the reference length).
+    Points(TransferFunction),
+}
+
+/// One volume entry.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VolumeSpec {
+    /// The volume file, relative to the scene file.
+    pub path: PathBuf,
+    /// A label; defaults to the file stem.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Physical values mapped to `s ∈ [0,1]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<[f32; 2]>,
+    /// Preset name or points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transfer_function: Option<TfSpec>,
+    /// Extinction multiplier (default 1).
+    #[serde(default = "one")]
+    pub density_scale: f32,
+    /// Whether it is drawn (default true).
+    #[serde(default = "yes")]
+    pub visible: bool,
+}
+
+fn one() -> f32 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+
+/// The whole file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// At least one volume.
+    pub volumes: Vec<VolumeSpec>,
+    /// The camera; framed automatically when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<Camera>,
+    /// The light; defaults when absent.
+    #[serde(default)]
+    pub light: Light,
+    /// Quality settings; defaults when absent.
+    #[serde(default)]
+    pub settings: RenderSettings,
+}
+
+/// Reads, loads and validates a scene file. Syntax and type errors give the line and
+/// column; value errors name the field (`volumes[1].transfer_function.points[2].s`).
+pub fn load_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let file = parse_scene(path, &text)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut volumes = Vec::new();
+    for (i, spec) in file.volumes.iter().enumerate() {
+        volumes.push(load_spec(path, base, i, spec)?);
+    }
+    let mut scene = Scene::with_auto_camera(volumes);
+    if let Some(cam) = file.camera {
+        scene.camera = cam;
+    }
+    scene.light = file.light;
+    scene.settings = file.settings;
+    scene.validate().map_err(|e| e.in_file(path, ""))?;
+    Ok(scene)
+}
+
+/// Parses the text of a scene file (no volumes are loaded).
+pub fn parse_scene(path: &Path, text: &str) -> Result<SceneFile> {
+    serde_json::from_str(text).map_err(|e| {
+        let msg = e.to_string();
+        // serde_json ends its message with " at line L column C"; keep the cause only.
+        let cause = msg.split(" at line ").next().unwrap_or(&msg).to_string();
+        Error::format(path, format!("line {}, column {}", e.line(), e.column()), cause)
+    })
+}
+
+fn load_spec(path: &Path, base: &Path, i: usize, spec: &VolumeSpec) -> Result<SceneVolume> {
+    let file = base.join(&spec.path);
+    let data = Arc::new(load_volume(&file)?);
+    let mut v = SceneVolume::new_auto(data);
+    v.name = spec.name.clone().unwrap_or_else(|| volume_name(&file));
+    if let Some(w) = spec.window {
+        v.window = w;
+    }
+    match &spec.transfer_function {
+        Some(TfSpec::Preset(name)) => {
+            v.transfer_function = TransferFunction::preset(name)
+                .map_err(|e| e.in_file(path, &format!("volumes[{i}]")))?;
+        }
+        Some(TfSpec::Points(tf)) => v.transfer_function = tf.clone(),
+        None => {}
+    }
+    v.density_scale = spec.density_scale;
+    v.visible = spec.visible;
+    v.validate(i).map_err(|e| e.in_file(path, ""))?;
+    Ok(v)
+}
