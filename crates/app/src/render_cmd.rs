@@ -94,7 +94,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
     if !matches!(ext.as_deref(), Some("png" | "exr")) {
-        bail!("--out {}: the file name must end in .png or .exr", args.out.display());
+        bail!(
+            "--out {}: the file name must end in .png or .exr",
+            args.out.display()
+        );
     }
     if args.method == MethodArg::Path && args.spp == 0 {
         bail!("--spp must be at least 1");
@@ -159,7 +162,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
 }
 
 fn rayon_threads() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
 }
 
 fn progress_bar(rows: u64) -> ProgressBar {

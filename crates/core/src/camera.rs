@@ -60,7 +60,7 @@ impl Camera {
         let centre = 0.5 * (lo + hi);
         let radius = 0.5 * (hi - lo).length();
         let half = (0.5 * fov_y_deg).to_radians();
-        Camera::looking_at(centre, dir, radius / half.sin() * 1.05, fov_y_deg)
+        Camera::looking_at(centre, dir, radius / half.sin() * 0.9, fov_y_deg)
     }
 
     /// Rotates the eye about the target: `yaw` about the up axis, `pitch` about the
@@ -103,7 +103,10 @@ impl Camera {
     pub fn validate(&self) -> crate::Result<()> {
         let all = self.position.iter().chain(&self.target).chain(&self.up);
         if all.clone().any(|v| !v.is_finite()) {
-            return Err(crate::Error::invalid("camera", "has a non-finite coordinate"));
+            return Err(crate::Error::invalid(
+                "camera",
+                "has a non-finite coordinate",
+            ));
         }
         if Vec3::from(self.position).distance(Vec3::from(self.target)) < 1e-6 {
             return Err(crate::Error::invalid(
@@ -114,7 +117,10 @@ impl Camera {
         if !(self.fov_y_deg > 0.1 && self.fov_y_deg < 179.0) {
             return Err(crate::Error::invalid(
                 "camera.fov_y_deg",
-                format!("must be between 0.1 and 179 degrees, got {}", self.fov_y_deg),
+                format!(
+                    "must be between 0.1 and 179 degrees, got {}",
+                    self.fov_y_deg
+                ),
             ));
         }
         Ok(())

@@ -74,7 +74,11 @@ pub fn shell_volume(dims: [u32; 3], spacing: Vec3, centre: Vec3) -> VolumeData {
             }
         }
     }
-    let c = Vec3::new(dims[0] as f32 - 1.0, dims[1] as f32 - 1.0, dims[2] as f32 - 1.0) / 2.0;
+    let c = Vec3::new(
+        dims[0] as f32 - 1.0,
+        dims[1] as f32 - 1.0,
+        dims[2] as f32 - 1.0,
+    ) / 2.0;
     let affine = Mat4::from_translation(centre)
         * Mat4::from_scale(Vec3::new(-spacing.x, spacing.y, spacing.z))
         * Mat4::from_translation(-c);
@@ -83,7 +87,11 @@ pub fn shell_volume(dims: [u32; 3], spacing: Vec3, centre: Vec3) -> VolumeData {
 
 fn pair_scene() -> Scene {
     let ml = Arc::new(marschner_lobb_volume(64, 1.25));
-    let shell = Arc::new(shell_volume([56, 48, 60], Vec3::new(1.4, 1.6, 1.3), Vec3::new(25.0, 10.0, 5.0)));
+    let shell = Arc::new(shell_volume(
+        [56, 48, 60],
+        Vec3::new(1.4, 1.6, 1.3),
+        Vec3::new(25.0, 10.0, 5.0),
+    ));
     let cp = |s, color, opacity, scatter| ControlPoint {
         s,
         color,
@@ -93,16 +101,20 @@ fn pair_scene() -> Scene {
     let ml_tf = TransferFunction::new(
         vec![
             cp(0.0, [0.0; 3], 0.0, 0.0),
-            cp(0.45, [0.95, 0.6, 0.3], 0.0, 0.3),
-            cp(0.55, [0.95, 0.65, 0.35], 0.5, 0.3),
-            cp(1.0, [1.0, 0.85, 0.6], 0.9, 0.2),
+            cp(0.42, [0.95, 0.6, 0.3], 0.0, 0.3),
+            cp(0.5, [0.95, 0.65, 0.35], 0.8, 0.2),
+            cp(0.58, [1.0, 0.85, 0.6], 0.0, 0.3),
+            cp(1.0, [1.0, 0.85, 0.6], 0.0, 0.3),
         ],
         1.0,
     )
     .expect("valid demo TF");
     let mut a = SceneVolume::new(ml, ml_tf);
     a.window = [0.0, 1.0];
-    let mut b = SceneVolume::new(shell, TransferFunction::preset("translucent").expect("preset"));
+    let mut b = SceneVolume::new(
+        shell,
+        TransferFunction::preset("translucent").expect("preset"),
+    );
     b.window = [0.0, 220.0];
     let mut scene = Scene::with_auto_camera(vec![a, b]);
     scene.light.direction = [0.5, -0.3, 0.8];

@@ -41,7 +41,9 @@ mod tests {
         for k in 0..n {
             for j in 0..n {
                 for i in 0..n {
-                    v.push(f(affine.transform_point3(Vec3::new(i as f32, j as f32, k as f32))));
+                    v.push(f(
+                        affine.transform_point3(Vec3::new(i as f32, j as f32, k as f32))
+                    ));
                 }
             }
         }

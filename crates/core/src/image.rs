@@ -47,7 +47,9 @@ impl Image {
         let ext = extension(path);
         let tmp = path.with_file_name(format!(
             ".{}.partial.{ext}",
-            path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default()
+            path.file_name()
+                .map(|n| n.to_string_lossy())
+                .unwrap_or_default()
         ));
         let result = match ext.as_str() {
             "png" => self.write_png(&tmp),
@@ -55,7 +57,10 @@ impl Image {
             other => {
                 return Err(Error::invalid(
                     "--out",
-                    format!("{}: unknown image type {other:?}; use .png or .exr", path.display()),
+                    format!(
+                        "{}: unknown image type {other:?}; use .png or .exr",
+                        path.display()
+                    ),
                 ));
             }
         };
@@ -123,7 +128,11 @@ fn extension(path: &Path) -> String {
 
 /// The sRGB transfer curve of a linear value in `[0,1]` (clamped).
 pub fn linear_to_srgb(v: f32) -> f32 {
-    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+    let v = if v.is_finite() {
+        v.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     if v <= 0.003_130_8 {
         12.92 * v
     } else {

@@ -48,7 +48,10 @@ impl Light {
                 format!("must be a finite non-zero vector, got {:?}", self.direction),
             ));
         }
-        for (name, v) in [("light.irradiance", self.irradiance), ("light.ambient", self.ambient)] {
+        for (name, v) in [
+            ("light.irradiance", self.irradiance),
+            ("light.ambient", self.ambient),
+        ] {
             if v.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
                 return Err(crate::Error::invalid(
                     name,

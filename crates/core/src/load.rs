@@ -61,7 +61,12 @@ impl SourceType {
 /// Decodes `bytes` (exactly `n × size` of them) as voxels of type `ty`. Non-finite
 /// floating-point voxels are refused with their count and the first index: the
 /// renderer's sums would turn a single NaN into a black or NaN streak.
-pub fn decode_voxels(path: &Path, bytes: &[u8], ty: SourceType, big_endian: bool) -> Result<Voxels> {
+pub fn decode_voxels(
+    path: &Path,
+    bytes: &[u8],
+    ty: SourceType,
+    big_endian: bool,
+) -> Result<Voxels> {
     macro_rules! read {
         ($t:ty, $n:expr) => {
             bytes.chunks_exact($n).map(|c| {
@@ -119,7 +124,10 @@ pub fn load_volume(path: &Path) -> Result<VolumeData> {
     } else if name.ends_with(".json") {
         crate::raw_io::load_raw_sidecar(path)
     } else if name.ends_with(".raw") {
-        let with = path.with_file_name(format!("{}.json", path.file_name().unwrap().to_string_lossy()));
+        let with = path.with_file_name(format!(
+            "{}.json",
+            path.file_name().unwrap().to_string_lossy()
+        ));
         let plain = path.with_extension("json");
         match [with, plain].into_iter().find(|p| p.exists()) {
             Some(sidecar) => crate::raw_io::load_raw_sidecar(&sidecar),

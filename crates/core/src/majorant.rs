@@ -34,7 +34,13 @@ pub const REACH_VOXELS: f32 = (BRICK - 1) as f32;
 
 impl MajorantGrid {
     /// Builds the grid from the voxels, window, LUT and density scale.
-    pub fn build(data: &VolumeData, window_lo: f32, inv_width: f32, lut: &Lut, density: f32) -> Self {
+    pub fn build(
+        data: &VolumeData,
+        window_lo: f32,
+        inv_width: f32,
+        lut: &Lut,
+        density: f32,
+    ) -> Self {
         let [nx, ny, nz] = data.dims;
         let bricks = [nx.div_ceil(BRICK), ny.div_ceil(BRICK), nz.div_ceil(BRICK)];
         let count = (bricks[0] * bricks[1] * bricks[2]) as usize;
@@ -55,8 +61,12 @@ impl MajorantGrid {
                             }
                         }
                     }
-                    let (s_lo, s_hi) = (window(lo, window_lo, inv_width), window(hi, window_lo, inv_width));
-                    raw[bidx([bx, by, bz])] = lut.max_sigma(s_lo.min(s_hi), s_lo.max(s_hi)) * density;
+                    let (s_lo, s_hi) = (
+                        window(lo, window_lo, inv_width),
+                        window(hi, window_lo, inv_width),
+                    );
+                    raw[bidx([bx, by, bz])] =
+                        lut.max_sigma(s_lo.min(s_hi), s_lo.max(s_hi)) * density;
                 }
             }
         }
@@ -94,7 +104,9 @@ impl MajorantGrid {
     /// The bound at the brick containing index coordinates `p` (clamped to the grid).
     #[inline]
     pub fn lookup(&self, p: Vec3) -> f32 {
-        let b = |a: usize| ((p[a] / BRICK as f32).floor() as i32).clamp(0, self.bricks[a] as i32 - 1) as u32;
+        let b = |a: usize| {
+            ((p[a] / BRICK as f32).floor() as i32).clamp(0, self.bricks[a] as i32 - 1) as u32
+        };
         let (bx, by, bz) = (b(0), b(1), b(2));
         self.max_sigma[(bx + self.bricks[0] * (by + self.bricks[1] * bz)) as usize]
     }

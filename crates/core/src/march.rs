@@ -108,7 +108,13 @@ pub fn march_ray(scene: &PreparedScene, method: Method, ray: &Ray, jitter: f32) 
 /// `sigma` (per mm) and extinction-weighted source `source = Σσᵢ Sᵢ`: the step's opacity
 /// `1 − exp(−σΔ)` is exact for any step length (opacity correction).
 #[inline]
-pub fn composite(radiance: &mut Vec3, transmittance: &mut f32, sigma: f32, source: Vec3, step: f32) {
+pub fn composite(
+    radiance: &mut Vec3,
+    transmittance: &mut f32,
+    sigma: f32,
+    source: Vec3,
+    step: f32,
+) {
     if sigma <= 0.0 {
         return;
     }
@@ -184,7 +190,15 @@ pub fn shade_sample(scene: &PreparedScene, vs: &VolumeSample, to_eye: Vec3, t_li
     let st = &scene.settings;
     let n = facing_normal(vs.gradient, to_eye);
     let p = phase_split(vs.surfaceness, vs.material.scatter);
-    let r = shade_response(n, to_eye, scene.light_dir, p, st.hg_g, st.specular, st.shininess);
+    let r = shade_response(
+        n,
+        to_eye,
+        scene.light_dir,
+        p,
+        st.hg_g,
+        st.specular,
+        st.shininess,
+    );
     Vec3::from(vs.material.albedo) * (scene.irradiance * (t_light * r) + scene.ambient)
 }
 
@@ -324,7 +338,13 @@ mod tests {
 
     #[test]
     fn basis_is_orthonormal_for_awkward_axes() {
-        for axis in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(1.0, 2.0, -3.0).normalize(), Vec3::new(0.0, 1e-8, -1.0).normalize()] {
+        for axis in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(1.0, 2.0, -3.0).normalize(),
+            Vec3::new(0.0, 1e-8, -1.0).normalize(),
+        ] {
             let (t, b) = orthonormal_basis(axis);
             assert!((t.length() - 1.0).abs() < 1e-5 && (b.length() - 1.0).abs() < 1e-5);
             assert!(t.dot(b).abs() < 1e-5 && t.dot(axis).abs() < 1e-5 && b.dot(axis).abs() < 1e-5);
@@ -337,10 +357,15 @@ mod tests {
         for w in p.windows(2) {
             assert!(w[0].offset.length() < w[1].offset.length());
         }
-        assert!(p.iter().all(|s| s.offset.z >= 0.0 && s.offset.length() <= 1.0 + 1e-6));
+        assert!(
+            p.iter()
+                .all(|s| s.offset.z >= 0.0 && s.offset.length() <= 1.0 + 1e-6)
+        );
         // The first five points already point into different quadrants.
-        let quads: std::collections::HashSet<_> =
-            p[..5].iter().map(|s| (s.offset.x > 0.0, s.offset.y > 0.0)).collect();
+        let quads: std::collections::HashSet<_> = p[..5]
+            .iter()
+            .map(|s| (s.offset.x > 0.0, s.offset.y > 0.0))
+            .collect();
         assert!(quads.len() >= 3, "{quads:?}");
     }
 
@@ -362,7 +387,10 @@ mod tests {
             (l.x, t)
         };
         let (a, b) = (run(1), run(100));
-        assert!((a.0 - b.0).abs() < 1e-5 && (a.1 - b.1).abs() < 1e-5, "{a:?} {b:?}");
+        assert!(
+            (a.0 - b.0).abs() < 1e-5 && (a.1 - b.1).abs() < 1e-5,
+            "{a:?} {b:?}"
+        );
         assert!((a.1 - (-3.0f32).exp()).abs() < 1e-6);
     }
 }

@@ -41,7 +41,8 @@ pub fn read_nifti<'a>(path: &Path, mut raw: impl Read + 'a, file_len: u64) -> Re
         Box::new(chained)
     };
     let mut head = [0u8; HEADER_BYTES];
-    let got = read_fully(&mut reader, &mut head).map_err(|e| stream_error(path, "header", e, gz))?;
+    let got =
+        read_fully(&mut reader, &mut head).map_err(|e| stream_error(path, "header", e, gz))?;
     if got < HEADER_BYTES {
         return Err(Error::format(
             path,
@@ -64,9 +65,11 @@ pub fn read_nifti<'a>(path: &Path, mut raw: impl Read + 'a, file_len: u64) -> Re
     let nbytes = dims.iter().map(|&d| d as u64).product::<u64>() * ty.size() as u64;
     let offset = vox_offset(path, &h)?;
     check_size(path, file_len, offset + nbytes, gz)?;
-    skip(&mut reader, offset - HEADER_BYTES as u64).map_err(|e| stream_error(path, "vox_offset", e, gz))?;
+    skip(&mut reader, offset - HEADER_BYTES as u64)
+        .map_err(|e| stream_error(path, "vox_offset", e, gz))?;
     let mut bytes = vec![0u8; nbytes as usize];
-    let got = read_fully(&mut reader, &mut bytes).map_err(|e| stream_error(path, "voxel data", e, gz))?;
+    let got =
+        read_fully(&mut reader, &mut bytes).map_err(|e| stream_error(path, "voxel data", e, gz))?;
     if got < bytes.len() {
         return Err(Error::format(
             path,
@@ -114,7 +117,12 @@ fn skip(r: &mut impl Read, n: u64) -> std::io::Result<()> {
 }
 
 fn stream_error(path: &Path, field: &str, e: std::io::Error, gz: bool) -> Error {
-    if gz && matches!(e.kind(), std::io::ErrorKind::InvalidInput | std::io::ErrorKind::InvalidData) {
+    if gz
+        && matches!(
+            e.kind(),
+            std::io::ErrorKind::InvalidInput | std::io::ErrorKind::InvalidData
+        )
+    {
         Error::format(path, field, format!("the gzip stream is corrupt: {e}"))
     } else if e.kind() == std::io::ErrorKind::UnexpectedEof {
         Error::format(path, field, e.to_string())
@@ -148,7 +156,12 @@ fn datatype(path: &Path, h: &NiftiHeader) -> Result<SourceType> {
         return Err(Error::format(
             path,
             "bitpix",
-            format!("{} does not match datatype {} ({} bits)", h.bitpix, ty.name(), ty.size() * 8),
+            format!(
+                "{} does not match datatype {} ({} bits)",
+                h.bitpix,
+                ty.name(),
+                ty.size() * 8
+            ),
         ));
     }
     Ok(ty)
@@ -157,13 +170,21 @@ fn datatype(path: &Path, h: &NiftiHeader) -> Result<SourceType> {
 fn dims(path: &Path, h: &NiftiHeader) -> Result<[u32; 3]> {
     let rank = h.dim[0];
     if !(1..=7).contains(&rank) {
-        return Err(Error::format(path, "dim[0]", format!("must be 1 to 7, got {rank}")));
+        return Err(Error::format(
+            path,
+            "dim[0]",
+            format!("must be 1 to 7, got {rank}"),
+        ));
     }
     let mut d = [1u32; 3];
     for (a, slot) in d.iter_mut().enumerate().take((rank as usize).min(3)) {
         let v = h.dim[a + 1] as i16;
         if v <= 0 {
-            return Err(Error::format(path, format!("dim[{}]", a + 1), format!("must be positive, got {v}")));
+            return Err(Error::format(
+                path,
+                format!("dim[{}]", a + 1),
+                format!("must be positive, got {v}"),
+            ));
         }
         *slot = v as u32;
     }
@@ -177,14 +198,22 @@ fn dims(path: &Path, h: &NiftiHeader) -> Result<[u32; 3]> {
 fn vox_offset(path: &Path, h: &NiftiHeader) -> Result<u64> {
     let o = h.vox_offset;
     if !(o.is_finite() && o >= HEADER_BYTES as f32 && o < 1e9) {
-        return Err(Error::format(path, "vox_offset", format!("must be at least 348, got {o}")));
+        return Err(Error::format(
+            path,
+            "vox_offset",
+            format!("must be at least 348, got {o}"),
+        ));
     }
     Ok(o as u64)
 }
 
 /// Refuses, before allocating, a header that asks for more bytes than the file can hold.
 fn check_size(path: &Path, file_len: u64, needed: u64, gz: bool) -> Result<()> {
-    let capacity = if gz { file_len.saturating_mul(MAX_GZ_RATIO) } else { file_len };
+    let capacity = if gz {
+        file_len.saturating_mul(MAX_GZ_RATIO)
+    } else {
+        file_len
+    };
     if needed > capacity || needed > MAX_VOXELS * 8 {
         return Err(Error::format(
             path,
@@ -203,7 +232,11 @@ fn check_size(path: &Path, file_len: u64, needed: u64, gz: bool) -> Result<()> {
 /// NIfTI standard.
 fn scaling(h: &NiftiHeader) -> (f32, f32) {
     if h.scl_slope.is_finite() && h.scl_slope != 0.0 {
-        let inter = if h.scl_inter.is_finite() { h.scl_inter } else { 0.0 };
+        let inter = if h.scl_inter.is_finite() {
+            h.scl_inter
+        } else {
+            0.0
+        };
         (h.scl_slope, inter)
     } else {
         (1.0, 0.0)

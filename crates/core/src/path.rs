@@ -75,7 +75,12 @@ pub fn render_path(
 }
 
 /// Mean and standard error over `ps.spp` paths through one pixel.
-fn pixel_estimate(scene: &PreparedScene, ray: &Ray, ps: PathSettings, pixel: u32) -> ([f32; 4], [f32; 4]) {
+fn pixel_estimate(
+    scene: &PreparedScene,
+    ray: &Ray,
+    ps: PathSettings,
+    pixel: u32,
+) -> ([f32; 4], [f32; 4]) {
     let mut sum = [0.0f64; 4];
     let mut sum2 = [0.0f64; 4];
     for s in 0..ps.spp {
@@ -104,7 +109,12 @@ fn pixel_estimate(scene: &PreparedScene, ray: &Ray, ps: PathSettings, pixel: u32
 }
 
 /// One path from the camera: its radiance and whether the primary ray collided.
-pub fn trace_path(scene: &PreparedScene, primary: &Ray, max_depth: u32, rng: &mut Rng) -> (Vec3, bool) {
+pub fn trace_path(
+    scene: &PreparedScene,
+    primary: &Ray,
+    max_depth: u32,
+    rng: &mut Rng,
+) -> (Vec3, bool) {
     let st = &scene.settings;
     let mut ray = *primary;
     let mut throughput = Vec3::ONE;
@@ -139,10 +149,26 @@ pub fn trace_path(scene: &PreparedScene, primary: &Ray, max_depth: u32, rng: &mu
         // Next-event estimation: the directional light through every volume.
         let t_light = ratio_tracking(scene, x, scene.light_dir, rng);
         if t_light > 0.0 {
-            let f = shade_response(n, to_eye, scene.light_dir, p_surface, st.hg_g, st.specular, st.shininess);
+            let f = shade_response(
+                n,
+                to_eye,
+                scene.light_dir,
+                p_surface,
+                st.hg_g,
+                st.specular,
+                st.shininess,
+            );
             radiance += throughput * scene.irradiance * (t_light * f);
         }
-        let (dir, weight) = bounce(ray.dir, n, p_surface, st.hg_g, st.specular, st.shininess, rng);
+        let (dir, weight) = bounce(
+            ray.dir,
+            n,
+            p_surface,
+            st.hg_g,
+            st.specular,
+            st.shininess,
+            rng,
+        );
         throughput *= weight;
         ray = Ray { origin: x, dir };
         if max_depth > 0 && depth >= max_depth {
@@ -168,14 +194,23 @@ pub fn trace_path(scene: &PreparedScene, primary: &Ray, max_depth: u32, rng: &mu
 /// probability `p_surface` a cosine-sampled reflection about `n` (weight
 /// `(1−k_s) + k_s (q+8)/8 · max(n·h,0)^q`, the BRDF times π), else an HG sample about the
 /// incoming direction `dir` (weight 1).
-fn bounce(dir: Vec3, n: Vec3, p_surface: f32, g: f32, ks: f32, q: f32, rng: &mut Rng) -> (Vec3, f32) {
+fn bounce(
+    dir: Vec3,
+    n: Vec3,
+    p_surface: f32,
+    g: f32,
+    ks: f32,
+    q: f32,
+    rng: &mut Rng,
+) -> (Vec3, f32) {
     let u = rng.next_f32();
     let (u1, u2) = (rng.next_f32(), rng.next_f32());
     if u < p_surface {
         let r = u1.sqrt();
         let phi = 2.0 * PI * u2;
         let (t, b) = orthonormal_basis(n);
-        let wi = (r * phi.cos() * t + r * phi.sin() * b + (1.0 - u1).max(0.0).sqrt() * n).normalize();
+        let wi =
+            (r * phi.cos() * t + r * phi.sin() * b + (1.0 - u1).max(0.0).sqrt() * n).normalize();
         let h = (wi - dir).normalize_or_zero();
         let nh = n.dot(h).max(0.0);
         (wi, (1.0 - ks) + ks * (q + 8.0) / 8.0 * nh.powf(q))
@@ -186,7 +221,11 @@ fn bounce(dir: Vec3, n: Vec3, p_surface: f32, g: f32, ks: f32, q: f32, rng: &mut
 
 /// Picks the volume responsible for a collision at `x` with probability `σᵢ/σ`.
 fn pick_volume(scene: &PreparedScene, x: Vec3, rng: &mut Rng) -> Option<usize> {
-    let sigmas: Vec<f32> = scene.volumes.iter().map(|v| volume_extinction(v, x)).collect();
+    let sigmas: Vec<f32> = scene
+        .volumes
+        .iter()
+        .map(|v| volume_extinction(v, x))
+        .collect();
     let total: f32 = sigmas.iter().sum();
     if total <= 0.0 {
         return None;
@@ -279,7 +318,11 @@ fn ratio_tracking(scene: &PreparedScene, x: Vec3, dir: Vec3, rng: &mut Rng) -> f
                 if s >= end {
                     break;
                 }
-                let sigma: f32 = scene.volumes.iter().map(|v| volume_extinction(v, x + s * dir)).sum();
+                let sigma: f32 = scene
+                    .volumes
+                    .iter()
+                    .map(|v| volume_extinction(v, x + s * dir))
+                    .sum();
                 tr *= (1.0 - sigma / mu).max(0.0);
                 if tr < 0.05 {
                     if rng.next_f32() < 0.5 {

@@ -61,8 +61,13 @@ impl<'a> PreparedScene<'a> {
                 let lut = v.transfer_function.bake();
                 let window_lo = v.window[0];
                 let window_inv_width = 1.0 / (v.window[1] - v.window[0]);
-                let majorant =
-                    MajorantGrid::build(&v.data, window_lo, window_inv_width, &lut, v.density_scale);
+                let majorant = MajorantGrid::build(
+                    &v.data,
+                    window_lo,
+                    window_inv_width,
+                    &lut,
+                    v.density_scale,
+                );
                 PreparedVolume {
                     data: &v.data,
                     index_from_world,
@@ -97,7 +102,11 @@ impl PreparedVolume<'_> {
     /// the physical value is interpolated first, then windowed).
     #[inline]
     pub fn sample_s(&self, p: Vec3) -> f32 {
-        window(sample_trilinear(self.data, p), self.window_lo, self.window_inv_width)
+        window(
+            sample_trilinear(self.data, p),
+            self.window_lo,
+            self.window_inv_width,
+        )
     }
 }
 

@@ -44,20 +44,31 @@ pub struct RawSidecar {
 pub fn load_raw_sidecar(sidecar: &Path) -> Result<VolumeData> {
     let text = std::fs::read_to_string(sidecar).map_err(|e| Error::io(sidecar, e))?;
     let sc: RawSidecar = serde_json::from_str(&text).map_err(|e| {
-        Error::format(sidecar, format!("line {}, column {}", e.line(), e.column()), e.to_string())
+        Error::format(
+            sidecar,
+            format!("line {}, column {}", e.line(), e.column()),
+            e.to_string(),
+        )
     })?;
     let ty = SourceType::from_name(&sc.ty).ok_or_else(|| {
         Error::format(
             sidecar,
             "type",
-            format!("unknown voxel type {:?}; use u8, i8, u16, i16, u32, i32, f32 or f64", sc.ty),
+            format!(
+                "unknown voxel type {:?}; use u8, i8, u16, i16, u32, i32, f32 or f64",
+                sc.ty
+            ),
         )
     })?;
     let big = match sc.endianness.as_deref() {
         None | Some("little") => false,
         Some("big") => true,
         Some(other) => {
-            return Err(Error::format(sidecar, "endianness", format!("must be \"little\" or \"big\", got {other:?}")));
+            return Err(Error::format(
+                sidecar,
+                "endianness",
+                format!("must be \"little\" or \"big\", got {other:?}"),
+            ));
         }
     };
     check_dims("", sc.dims).map_err(|e| e.in_file(sidecar, ""))?;
@@ -65,12 +76,18 @@ pub fn load_raw_sidecar(sidecar: &Path) -> Result<VolumeData> {
     let file_name = sc.file.clone().unwrap_or_else(|| {
         let n = sidecar.file_name().unwrap().to_string_lossy();
         let stem = n.strip_suffix(".json").unwrap_or(&n);
-        if stem.ends_with(".raw") { stem.to_string() } else { format!("{stem}.raw") }
+        if stem.ends_with(".raw") {
+            stem.to_string()
+        } else {
+            format!("{stem}.raw")
+        }
     });
     let raw_path = sidecar.parent().unwrap_or(Path::new(".")).join(file_name);
     let n = sc.dims.iter().map(|&d| d as u64).product::<u64>() * ty.size() as u64;
     let expected = sc.header_bytes + n;
-    let len = std::fs::metadata(&raw_path).map_err(|e| Error::io(&raw_path, e))?.len();
+    let len = std::fs::metadata(&raw_path)
+        .map_err(|e| Error::io(&raw_path, e))?
+        .len();
     if len != expected {
         return Err(Error::format(
             &raw_path,
@@ -98,7 +115,11 @@ fn sidecar_affine(sidecar: &Path, sc: &RawSidecar) -> Result<Mat4> {
         (Some(rows), _) => Mat4::from_cols_array_2d(&rows).transpose(),
         (None, Some(s)) => {
             if s.iter().any(|v| !(v.is_finite() && *v != 0.0)) {
-                return Err(Error::format(sidecar, "spacing_mm", format!("must be finite and non-zero, got {s:?}")));
+                return Err(Error::format(
+                    sidecar,
+                    "spacing_mm",
+                    format!("must be finite and non-zero, got {s:?}"),
+                ));
             }
             Mat4::from_scale(Vec3::from(s))
         }

@@ -85,7 +85,10 @@ mod tests {
     #[test]
     fn streams_differ_by_pixel_and_sample() {
         let a: Vec<u32> = (0..4).map(|_| Rng::new(1, 0, 0).next_u32()).collect();
-        assert!(a.iter().all(|&v| v == a[0]), "a stream repeats for equal keys");
+        assert!(
+            a.iter().all(|&v| v == a[0]),
+            "a stream repeats for equal keys"
+        );
         assert_ne!(Rng::new(1, 0, 0).next_u32(), Rng::new(1, 1, 0).next_u32());
         assert_ne!(Rng::new(1, 0, 0).next_u32(), Rng::new(1, 0, 1).next_u32());
         assert_ne!(Rng::new(1, 0, 0).next_u32(), Rng::new(2, 0, 0).next_u32());

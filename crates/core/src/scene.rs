@@ -86,7 +86,10 @@ impl SceneVolume {
         if !(self.density_scale.is_finite() && self.density_scale >= 0.0) {
             return Err(Error::invalid(
                 format!("volumes[{index}].density_scale"),
-                format!("must be finite and non-negative, got {}", self.density_scale),
+                format!(
+                    "must be finite and non-negative, got {}",
+                    self.density_scale
+                ),
             ));
         }
         self.transfer_function

@@ -114,7 +114,11 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<SceneFile> {
         let msg = e.to_string();
         // serde_json ends its message with " at line L column C"; keep the cause only.
         let cause = msg.split(" at line ").next().unwrap_or(&msg).to_string();
-        Error::format(path, format!("line {}, column {}", e.line(), e.column()), cause)
+        Error::format(
+            path,
+            format!("line {}, column {}", e.line(), e.column()),
+            cause,
+        )
     })
 }
 

@@ -58,7 +58,10 @@ impl RenderSettings {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(crate::Error::invalid(name, format!("must be positive, got {v}")));
+                return Err(crate::Error::invalid(
+                    name,
+                    format!("must be positive, got {v}"),
+                ));
             }
         }
         if !(self.hg_g.is_finite() && (-1.0..=1.0).contains(&self.hg_g)) {

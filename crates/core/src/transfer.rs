@@ -134,7 +134,11 @@ impl TransferFunction {
         }
         let i = pts.partition_point(|p| p.s <= s);
         let (a, b) = (pts[i - 1], pts[i]);
-        let t = if b.s > a.s { (s - a.s) / (b.s - a.s) } else { 1.0 };
+        let t = if b.s > a.s {
+            (s - a.s) / (b.s - a.s)
+        } else {
+            1.0
+        };
         let mix = |x: f32, y: f32| x + (y - x) * t;
         ControlPoint {
             s,
@@ -288,7 +292,11 @@ mod tests {
             let tf = TransferFunction::preset(name).unwrap();
             let lut = tf.bake();
             assert_eq!(lut.albedo_sigma.len(), LUT_SIZE);
-            assert!(lut.albedo_sigma.iter().all(|e| e.iter().all(|v| v.is_finite())));
+            assert!(
+                lut.albedo_sigma
+                    .iter()
+                    .all(|e| e.iter().all(|v| v.is_finite()))
+            );
         }
         assert!(TransferFunction::preset("nope").is_err());
     }

@@ -167,9 +167,21 @@ impl VolumeData {
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
         for c in 0..8 {
             let p = Vec3::new(
-                if c & 1 == 0 { -0.5 } else { self.dims[0] as f32 - 0.5 },
-                if c & 2 == 0 { -0.5 } else { self.dims[1] as f32 - 0.5 },
-                if c & 4 == 0 { -0.5 } else { self.dims[2] as f32 - 0.5 },
+                if c & 1 == 0 {
+                    -0.5
+                } else {
+                    self.dims[0] as f32 - 0.5
+                },
+                if c & 2 == 0 {
+                    -0.5
+                } else {
+                    self.dims[1] as f32 - 0.5
+                },
+                if c & 4 == 0 {
+                    -0.5
+                } else {
+                    self.dims[2] as f32 - 0.5
+                },
             );
             let w = self.world_from_index.transform_point3(p);
             lo = lo.min(w);
@@ -245,19 +257,26 @@ pub fn check_affine(m: &Mat4) -> Result<()> {
     if cols.iter().any(|v| !v.is_finite()) {
         return Err(Error::invalid(
             "affine",
-            format!("has a non-finite entry: {:?}", m.transpose().to_cols_array_2d()),
+            format!(
+                "has a non-finite entry: {:?}",
+                m.transpose().to_cols_array_2d()
+            ),
         ));
     }
     if m.row(3) != glam::Vec4::new(0.0, 0.0, 0.0, 1.0) {
         return Err(Error::invalid(
             "affine",
-            format!("last row must be [0, 0, 0, 1], got {:?}", m.row(3).to_array()),
+            format!(
+                "last row must be [0, 0, 0, 1], got {:?}",
+                m.row(3).to_array()
+            ),
         ));
     }
     let lin = Mat3::from_mat4(*m);
     let scale = lin.x_axis.length() * lin.y_axis.length() * lin.z_axis.length();
     let det = lin.determinant();
-    if scale == 0.0 || !(det.abs() / scale > 1e-6) {
+    let ratio = det.abs() / scale;
+    if scale == 0.0 || ratio.is_nan() || ratio <= 1e-6 {
         return Err(Error::invalid(
             "affine",
             format!(

@@ -1,0 +1,161 @@
+//! The command-line contracts: forms, output fields and exit codes.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn lumivol(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lumivol"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lumivol-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stdout_json(o: &Output) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
+        .collect()
+}
+
+fn assert_user_error(o: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "exit code; stderr: {err}");
+    assert!(err.contains(needle), "stderr {err:?} lacks {needle:?}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn render_every_method_to_png_and_exr_then_compare() {
+    let d = temp("render");
+    for m in ["phong", "l1", "l2"] {
+        let out = d.join(format!("{m}.exr"));
+        let o = lumivol(&[
+            "render",
+            "--demo",
+            "pair",
+            "--method",
+            m,
+            "--backend",
+            "cpu",
+            "--size",
+            "48x32",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let j = &stdout_json(&o)[0];
+        assert_eq!(j["method"], m);
+        assert!(out.exists());
+    }
+    let png = d.join("p.png");
+    let o = lumivol(&[
+        "render",
+        "--demo",
+        "pair",
+        "--method",
+        "path",
+        "--spp",
+        "2",
+        "--max-depth",
+        "1",
+        "--seed",
+        "3",
+        "--size",
+        "24x16",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+
+    let (a, b) = (d.join("l1.exr"), d.join("l2.exr"));
+    let o = lumivol(&[
+        "compare",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--mask-alpha",
+    ]);
+    assert!(o.status.success());
+    let j = &stdout_json(&o)[0];
+    for k in ["rel_rmse", "psnr_db", "max_abs", "pixels"] {
+        assert!(!j[k].is_null(), "{k} in {j}");
+    }
+    assert!(j["rel_rmse"].as_f64().unwrap() > 0.0, "L1 and L2 differ");
+    let o = lumivol(&["compare", a.to_str().unwrap(), a.to_str().unwrap()]);
+    assert_eq!(stdout_json(&o)[0]["rel_rmse"], 0.0);
+}
+
+#[test]
+fn info_prints_the_documented_fields() {
+    let d = temp("info");
+    let raw = d.join("v.raw");
+    std::fs::write(&raw, vec![7u8; 2 * 3 * 4]).unwrap();
+    std::fs::write(
+        d.join("v.raw.json"),
+        r#"{"dims":[2,3,4],"type":"u8","spacing_mm":[-0.5,1,2]}"#,
+    )
+    .unwrap();
+    let o = lumivol(&["info", raw.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j = &stdout_json(&o)[0];
+    assert_eq!(j["dims"], serde_json::json!([2, 3, 4]));
+    assert_eq!(j["datatype"], "u8");
+    assert_eq!(j["spacing_mm"], serde_json::json!([0.5, 1.0, 2.0]));
+    assert_eq!(j["value_range"], serde_json::json!([7.0, 7.0]));
+    assert_eq!(j["affine"][0], serde_json::json!([-0.5, 0.0, 0.0, 0.0]));
+    assert_eq!(
+        j["world_bounds_mm"]["min"],
+        serde_json::json!([-0.75, -0.5, -1.0])
+    );
+    assert_eq!(
+        j["world_bounds_mm"]["max"],
+        serde_json::json!([0.25, 2.5, 7.0])
+    );
+}
+
+#[test]
+fn bad_input_exits_1_with_a_message() {
+    let d = temp("bad");
+    let out = d.join("x.png");
+    let out = out.to_str().unwrap();
+    assert_user_error(
+        &lumivol(&["render", "--demo", "pair", "--backend", "gpu", "--out", out]),
+        "--backend gpu",
+    );
+    assert_user_error(
+        &lumivol(&["render", "--demo", "nope", "--out", out]),
+        "unknown demo",
+    );
+    assert_user_error(
+        &lumivol(&["render", "--demo", "pair", "--out", "x.tiff"]),
+        ".png or .exr",
+    );
+    assert_user_error(
+        &lumivol(&["render", "--demo", "pair", "--size", "0x4", "--out", out]),
+        "--size",
+    );
+    assert_user_error(&lumivol(&["render", "--method", "l3", "--out", out]), "l3");
+    let broken = d.join("broken.nii.gz");
+    std::fs::write(&broken, b"\x1f\x8b\x08\x00garbage").unwrap();
+    assert_user_error(
+        &lumivol(&["render", broken.to_str().unwrap(), "--out", out]),
+        "broken.nii.gz",
+    );
+    assert_user_error(
+        &lumivol(&["info", broken.to_str().unwrap()]),
+        "broken.nii.gz",
+    );
+    assert_user_error(
+        &lumivol(&["compare", "missing-a.exr", "missing-b.exr"]),
+        "missing-a.exr",
+    );
+    assert!(!d.join("x.png").exists(), "nothing written on failure");
+    assert!(lumivol(&["--help"]).status.success());
+}

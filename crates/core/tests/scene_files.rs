@@ -1,0 +1,109 @@
+//! The JSON scene file: relative paths, presets or points, and errors that name the
+//! file, the line and column, or the field.
+
+mod common;
+
+use common::*;
+use lumivol_core::scene_file::load_scene;
+
+fn setup() -> std::path::PathBuf {
+    let dir = temp_dir("scenes");
+    std::fs::create_dir_all(dir.join("vols")).unwrap();
+    let h = Header::new([8, 8, 8], 2, 8);
+    let bytes: Vec<u8> = (0..512u32).map(|i| (i % 200) as u8).collect();
+    write_nifti(&dir.join("vols/a.nii.gz"), &h, &bytes);
+    dir
+}
+
+#[test]
+fn loads_relative_paths_presets_and_points() {
+    let dir = setup();
+    let text = r#"{
+      "volumes": [
+        { "path": "vols/a.nii.gz", "transfer_function": "opaque", "window": [10, 150] },
+        { "path": "vols/a.nii.gz", "name": "second", "density_scale": 0.5, "visible": false,
+          "transfer_function": { "points": [
+            { "s": 0.0, "color": [1, 0, 0], "opacity": 0.0 },
+            { "s": 1.0, "color": [1, 1, 0], "opacity": 0.5, "scatter": 0.7 } ] } }
+      ],
+      "light": { "direction": [0, 0, 1], "irradiance": [2, 2, 2] },
+      "settings": { "step_mm": 0.25 }
+    }"#;
+    let p = dir.join("scene.json");
+    std::fs::write(&p, text).unwrap();
+    let s = load_scene(&p).unwrap();
+    assert_eq!(s.volumes.len(), 2);
+    assert_eq!(s.volumes[0].window, [10.0, 150.0]);
+    assert_eq!(s.volumes[1].name, "second");
+    assert!(!s.volumes[1].visible);
+    assert_eq!(s.volumes[1].transfer_function.points[1].scatter, 0.7);
+    assert_eq!(s.settings.step_mm, 0.25);
+    assert_eq!(s.settings.max_scatter_samples, 15, "defaults fill the rest");
+    assert_eq!(s.light.irradiance, [2.0; 3]);
+}
+
+#[test]
+fn errors_name_file_line_column_and_field() {
+    let dir = setup();
+    let cases = [
+        (
+            "syntax.json",
+            "{\n  \"volumes\": [\n    { \"path\": 3 }\n  ]\n}",
+            vec!["syntax.json", "line 3"],
+        ),
+        (
+            "unknown.json",
+            "{ \"volumes\": [], \"camra\": {} }",
+            vec!["unknown.json", "line 1", "camra"],
+        ),
+        (
+            "missing.json",
+            r#"{ "volumes": [ { "path": "vols/none.nii" } ] }"#,
+            vec!["none.nii"],
+        ),
+        (
+            "unsorted.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz", "transfer_function": { "points": [
+                { "s": 0.5, "color": [1,1,1], "opacity": 0.1 },
+                { "s": 0.2, "color": [1,1,1], "opacity": 0.1 } ] } } ] }"#,
+            vec![
+                "unsorted.json",
+                "volumes[0].transfer_function.points[1].s",
+                "sorted",
+            ],
+        ),
+        (
+            "nan.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz", "window": [5, 5] } ] }"#,
+            vec!["nan.json", "volumes[0].window"],
+        ),
+        (
+            "preset.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz", "transfer_function": "glass" } ] }"#,
+            vec!["preset.json", "volumes[0].transfer_function", "glass"],
+        ),
+        (
+            "light.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz" } ], "light": { "direction": [0, 0, 0] } }"#,
+            vec!["light.json", "light.direction"],
+        ),
+        (
+            "settings.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz" } ], "settings": { "max_scatter_samples": 99 } }"#,
+            vec!["settings.json", "settings.max_scatter_samples"],
+        ),
+        (
+            "empty.json",
+            r#"{ "volumes": [] }"#,
+            vec!["empty.json", "volumes"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let e = load_scene(&p).expect_err(name).to_string();
+        for n in needles {
+            assert!(e.contains(n), "{name}: {e:?} lacks {n:?}");
+        }
+    }
+}
