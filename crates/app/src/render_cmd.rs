@@ -62,6 +62,9 @@ pub struct RenderArgs {
     /// Shadow step in mm (overrides settings.shadow_step_mm).
     #[arg(long)]
     shadow_step_mm: Option<f32>,
+    /// Ambient radiance, the same for r, g and b (overrides light.ambient).
+    #[arg(long)]
+    ambient: Option<f32>,
     /// Output image: .png (sRGB) or .exr (linear f32 RGBA).
     #[arg(long)]
     out: PathBuf,
@@ -112,7 +115,11 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(s) = args.shadow_step_mm {
         scene.settings.shadow_step_mm = s;
     }
+    if let Some(a) = args.ambient {
+        scene.light.ambient = [a; 3];
+    }
     scene.settings.validate()?;
+    scene.light.validate()?;
     let (w, h) = args.size;
     let prepared = PreparedScene::new(&scene);
     let bar = progress_bar(h as u64);
@@ -146,9 +153,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
     }
     let method = format!("{:?}", args.method).to_lowercase();
-    println!(
-        "{}",
-        json!({
+    let mut line = json!({
             "out": args.out.display().to_string(),
             "method": method,
             "backend": "cpu",
@@ -156,9 +161,29 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "volumes": prepared.volumes.len(),
             "render_ms": (ms * 10.0).round() / 10.0,
             "threads": rayon_threads(),
-        })
-    );
+    });
+    if let Some(e) = &std_err {
+        // The tracer's own noise relative to its signal, over pixels with signal.
+        line["spp"] = json!(args.spp);
+        line["max_depth"] = json!(args.max_depth);
+        line["rel_std_err"] = json!(relative_noise(&image, e));
+    }
+    println!("{line}");
     Ok(())
+}
+
+/// `rms(standard error) / rms(mean)` over the rgb of pixels with alpha > 0.
+fn relative_noise(mean: &lumivol_core::Image, err: &lumivol_core::Image) -> f64 {
+    let (mut e2, mut m2) = (0.0f64, 0.0f64);
+    for (m, e) in mean.pixels.iter().zip(&err.pixels) {
+        if m[3] > 0.0 {
+            for c in 0..3 {
+                e2 += (e[c] as f64).powi(2);
+                m2 += (m[c] as f64).powi(2);
+            }
+        }
+    }
+    if m2 > 0.0 { (e2 / m2).sqrt() } else { 0.0 }
 }
 
 fn rayon_threads() -> usize {
