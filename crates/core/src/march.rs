@@ -266,7 +266,7 @@ pub fn scatter_pattern() -> [ScatterPoint; MAX_SCATTER_SAMPLES as usize] {
 /// in `shaders/common/math.wgsl`.
 #[inline]
 pub fn orthonormal_basis(axis: Vec3) -> (Vec3, Vec3) {
-    let sign = 1.0f32.copysign(axis.z);
+    let sign = if axis.z >= 0.0 { 1.0 } else { -1.0 };
     let a = -1.0 / (sign + axis.z);
     let b = axis.x * axis.y * a;
     (

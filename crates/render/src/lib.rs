@@ -1,1 +1,20 @@
-//! GPU renderer for lumivol: wgpu compute kernels mirroring `lumivol-core` (arrives with the GPU issue).
+//! The lumivol GPU renderer: WGSL compute kernels for multi-volume Phong, L1 and L2 on
+//! wgpu, the twins of the CPU reference in `lumivol-core`.
+//!
+//! It works on the caller's `wgpu::Device` and `Queue`: create a [`Renderer`], give it a
+//! [`lumivol_core::Scene`] with [`Renderer::set_scene`], and record frames into your own
+//! storage texture with [`Renderer::render`], or read one back with
+//! [`Renderer::render_image`]. [`GpuContext`] makes a headless device for programs that
+//! have none.
+
+mod context;
+mod error;
+pub mod gpu_types;
+mod renderer;
+pub mod shader;
+mod volumes;
+
+pub use context::{GpuContext, device_features, device_limits};
+pub use error::RenderError;
+pub use renderer::{Renderer, TimeSource};
+pub use shader::OutputFormat;

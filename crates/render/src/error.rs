@@ -1,0 +1,36 @@
+//! What can go wrong on the GPU side, each with a message that says what to do.
+
+/// A GPU renderer error.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No adapter at all (no driver).
+    #[error(
+        "no GPU adapter found ({0}). On Debian/Ubuntu install Mesa's software Vulkan driver \
+         with `apt-get install -y mesa-vulkan-drivers` and run with WGPU_BACKEND=vulkan"
+    )]
+    NoAdapter(String),
+    /// The adapter refused the device we asked for.
+    #[error("could not create a GPU device on {adapter}: {message}")]
+    Device { adapter: String, message: String },
+    /// A feature the scene needs is missing on this device.
+    #[error("the GPU device lacks {feature}, needed {why}")]
+    MissingFeature { feature: &'static str, why: String },
+    /// A volume exceeds the device's 3-D texture size.
+    #[error(
+        "volume {name:?} has dims {dims:?}, over this device's max_texture_dimension_3d of \
+         {limit}; bricking of large volumes is not supported yet, so downsample it"
+    )]
+    VolumeTooLarge { name: String, dims: [u32; 3], limit: u32 },
+    /// More visible volumes than the kernels have slots.
+    #[error("{count} visible volumes; the GPU renderer takes at most {max} at once")]
+    TooManyVolumes { count: usize, max: usize },
+    /// The target texture has a format no kernel writes.
+    #[error("cannot render into {0:?}: use Rgba32Float, Rgba16Float or Rgba8Unorm with STORAGE_BINDING")]
+    UnsupportedFormat(wgpu::TextureFormat),
+    /// `render` was called before `set_scene`.
+    #[error("no scene has been set")]
+    NoScene,
+    /// A GPU operation failed (readback, validation).
+    #[error("GPU error: {0}")]
+    Gpu(String),
+}

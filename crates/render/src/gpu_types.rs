@@ -1,0 +1,141 @@
+//! The uniform blocks the kernels read, laid out byte for byte like the structs in
+//! `shaders/common/bindings.wgsl`, and built from the core crate's prepared scene.
+
+use bytemuck::{Pod, Zeroable};
+use lumivol_core::march::scatter_pattern;
+use lumivol_core::prepared::{PreparedScene, PreparedVolume};
+use lumivol_core::transfer::LUT_SIZE;
+
+/// Volume slots per frame: one texture binding each (lavapipe has no binding arrays).
+pub const MAX_VOLUMES: usize = 8;
+
+/// Scene-wide values: camera, light, quality settings and the scatter pattern.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct SceneUniform {
+    pub cam_origin: [f32; 3],
+    pub tan_half_fov: f32,
+    pub cam_forward: [f32; 3],
+    pub width: u32,
+    pub cam_right: [f32; 3],
+    pub height: u32,
+    pub cam_up: [f32; 3],
+    pub volume_count: u32,
+    pub light_dir: [f32; 3],
+    pub step_mm: f32,
+    pub irradiance: [f32; 3],
+    pub shadow_step_mm: f32,
+    pub ambient: [f32; 3],
+    pub hg_g: f32,
+    pub seed: u32,
+    pub early_termination: f32,
+    pub max_scatter_samples: u32,
+    pub scatter_radius_mm: f32,
+    pub surface_gradient: f32,
+    pub specular: f32,
+    pub shininess: f32,
+    pub _pad: u32,
+    /// Offset (units of the scatter radius) and falloff of each pattern point.
+    pub pattern: [[f32; 4]; 15],
+}
+
+/// One volume slot.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct VolumeUniform {
+    /// Column-major index-from-world matrix.
+    pub index_from_world: [[f32; 4]; 4],
+    /// Column-major gradient-to-world matrix, columns padded to 16 bytes.
+    pub gradient_to_world: [[f32; 4]; 3],
+    pub dims: [f32; 3],
+    pub density: f32,
+    /// `s = clamp(texel · tex_scale + tex_offset, 0, 1)`.
+    pub tex_scale: f32,
+    pub tex_offset: f32,
+    pub majorant_offset: u32,
+    pub lut_offset: u32,
+    pub bricks: [u32; 3],
+    pub _pad: u32,
+}
+
+/// How a texture's texel value maps back to the physical value: `texel · a + b`
+/// before the volume's own `value_scale`/`value_offset`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TexelMap {
+    pub a: f32,
+    pub b: f32,
+}
+
+impl SceneUniform {
+    /// The uniform for `scene` rendered at `width × height`.
+    pub fn new(scene: &PreparedScene, width: u32, height: u32) -> Self {
+        let c = &scene.camera;
+        let s = &scene.settings;
+        let mut pattern = [[0.0; 4]; 15];
+        for (p, sp) in pattern.iter_mut().zip(scatter_pattern()) {
+            *p = [sp.offset.x, sp.offset.y, sp.offset.z, sp.falloff];
+        }
+        SceneUniform {
+            cam_origin: c.origin.to_array(),
+            tan_half_fov: c.tan_half_fov,
+            cam_forward: c.forward.to_array(),
+            width,
+            cam_right: c.right.to_array(),
+            height,
+            cam_up: c.up.to_array(),
+            volume_count: scene.volumes.len() as u32,
+            light_dir: scene.light_dir.to_array(),
+            step_mm: s.step_mm,
+            irradiance: scene.irradiance.to_array(),
+            shadow_step_mm: s.shadow_step_mm,
+            ambient: scene.ambient.to_array(),
+            hg_g: s.hg_g,
+            seed: s.seed,
+            early_termination: s.early_termination,
+            max_scatter_samples: s.max_scatter_samples,
+            scatter_radius_mm: s.scatter_radius_mm,
+            surface_gradient: s.surface_gradient,
+            specular: s.specular,
+            shininess: s.shininess,
+            _pad: 0,
+            pattern,
+        }
+    }
+}
+
+impl VolumeUniform {
+    /// The record of volume `vol` in slot `slot`, whose texture maps by `texel` and
+    /// whose majorant grid starts at `majorant_offset` in the shared buffer.
+    pub fn new(vol: &PreparedVolume, slot: usize, texel: TexelMap, majorant_offset: u32) -> Self {
+        let g = vol.gradient_to_world;
+        let d = vol.data.dims;
+        // physical = (texel·a + b)·value_scale + value_offset; s = (physical − lo)·inv_w.
+        let k = vol.data.value_scale * vol.window_inv_width;
+        let tex_scale = texel.a * k;
+        let tex_offset = (texel.b * vol.data.value_scale + vol.data.value_offset - vol.window_lo)
+            * vol.window_inv_width;
+        VolumeUniform {
+            index_from_world: vol.index_from_world.to_cols_array_2d(),
+            gradient_to_world: [g.x_axis.extend(0.0).to_array(), g.y_axis.extend(0.0).to_array(), g.z_axis.extend(0.0).to_array()],
+            dims: [d[0] as f32, d[1] as f32, d[2] as f32],
+            density: vol.density,
+            tex_scale,
+            tex_offset,
+            majorant_offset,
+            lut_offset: (slot * LUT_SIZE) as u32,
+            bricks: vol.majorant.bricks,
+            _pad: 0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_match_the_wgsl_layout() {
+        assert_eq!(std::mem::size_of::<SceneUniform>(), 144 + 15 * 16);
+        assert_eq!(std::mem::size_of::<VolumeUniform>(), 160);
+    }
+}

@@ -1,0 +1,411 @@
+//! The renderer: uploads a scene to the caller's device and records compute passes
+//! that write a frame into a storage texture.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::time::Instant;
+
+use lumivol_core::march::Method;
+use lumivol_core::prepared::PreparedScene;
+use lumivol_core::transfer::LUT_SIZE;
+use lumivol_core::{Image, Scene};
+use wgpu::util::DeviceExt;
+
+use crate::error::RenderError;
+use crate::gpu_types::{MAX_VOLUMES, SceneUniform, VolumeUniform};
+use crate::shader::{OutputFormat, compose};
+use crate::volumes::{VolumeTexture, dummy, upload};
+
+/// Pixels per workgroup side (the kernels' `@workgroup_size(8, 8)`).
+const WORKGROUP: u32 = 8;
+
+/// The GPU buffers of one scene: everything but the voxels is small (LUTs of
+/// 256 entries and majorant grids of one value per 8³ voxels).
+struct SceneBuffers {
+    prepared_uniform: SceneUniform,
+    scene: wgpu::Buffer,
+    volumes: wgpu::Buffer,
+    lut: wgpu::Buffer,
+    scatter: wgpu::Buffer,
+    majorants: wgpu::Buffer,
+}
+
+/// How a frame time was measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimeSource {
+    /// GPU timestamps around the compute pass.
+    Timestamp,
+    /// Wall time from submit to completion.
+    Wall,
+}
+
+/// Renders scenes with the Phong, L1 and L2 kernels on a device the caller owns.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    layouts: HashMap<OutputFormat, (wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
+    pipelines: HashMap<(Method, OutputFormat), wgpu::ComputePipeline>,
+    sampler: wgpu::Sampler,
+    dummy: wgpu::TextureView,
+    textures: Vec<VolumeTexture>,
+    buffers: Option<SceneBuffers>,
+}
+
+impl Renderer {
+    /// A renderer on `device`. Features it can use if the device has them: see
+    /// [`crate::device_features`]; what a scene needs and lacks is reported by
+    /// [`Renderer::set_scene`].
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("volume trilinear"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        Renderer {
+            dummy: dummy(device, queue),
+            device: device.clone(),
+            queue: queue.clone(),
+            layouts: HashMap::new(),
+            pipelines: HashMap::new(),
+            sampler,
+            textures: Vec::new(),
+            buffers: None,
+        }
+    }
+
+    /// Uploads `scene`: volume textures (kept when the same voxels are shown again, so
+    /// changing a transfer function or the light uploads only small tables), baked
+    /// transfer functions, majorant grids and uniforms.
+    pub fn set_scene(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        let visible: Vec<&Arc<_>> = scene.volumes.iter().filter(|v| v.visible).map(|v| &v.data).collect();
+        if visible.len() > MAX_VOLUMES {
+            return Err(RenderError::TooManyVolumes { count: visible.len(), max: MAX_VOLUMES });
+        }
+        let mut textures = Vec::with_capacity(visible.len());
+        for data in &visible {
+            let cached = self.textures.iter().position(|t| Arc::ptr_eq(&t.source, data));
+            textures.push(match cached {
+                Some(i) => self.textures.swap_remove(i),
+                None => upload(&self.device, &self.queue, data)?,
+            });
+        }
+        self.textures = textures;
+        let prepared = PreparedScene::new(scene);
+        let mut vols = [<VolumeUniform as bytemuck::Zeroable>::zeroed(); MAX_VOLUMES];
+        let mut lut = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
+        let mut scatter = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
+        let mut majorants: Vec<f32> = Vec::new();
+        for (slot, (vol, tex)) in prepared.volumes.iter().zip(&self.textures).enumerate() {
+            vols[slot] = VolumeUniform::new(vol, slot, tex.texel, majorants.len() as u32);
+            lut.extend_from_slice(&vol.lut.albedo_sigma);
+            scatter.extend_from_slice(&vol.lut.scatter);
+            majorants.extend_from_slice(&vol.majorant.max_sigma);
+        }
+        // Storage buffers may not be empty.
+        lut.push([0.0; 4]);
+        scatter.push(0.0);
+        majorants.push(0.0);
+        let buf = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
+            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        };
+        let uniform = SceneUniform::new(&prepared, 1, 1);
+        let u = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
+        let s = wgpu::BufferUsages::STORAGE;
+        self.buffers = Some(SceneBuffers {
+            prepared_uniform: uniform,
+            scene: buf("scene", bytemuck::bytes_of(&uniform), u),
+            volumes: buf("volumes", bytemuck::cast_slice(&vols), u),
+            lut: buf("lut", bytemuck::cast_slice(&lut), s),
+            scatter: buf("lut scatter", bytemuck::cast_slice(&scatter), s),
+            majorants: buf("majorants", bytemuck::cast_slice(&majorants), s),
+        });
+        Ok(())
+    }
+
+    /// GPU memory held for the current scene's voxels, in bytes.
+    pub fn volume_bytes(&self) -> u64 {
+        self.textures.iter().map(|t| t.bytes).sum()
+    }
+
+    /// Records a frame of `method` into `target` (a `width × height` view of an
+    /// Rgba32Float, Rgba16Float or Rgba8Unorm texture with STORAGE_BINDING usage).
+    pub fn render(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        width: u32,
+        height: u32,
+        method: Method,
+    ) -> Result<(), RenderError> {
+        self.encode(encoder, target, format, width, height, method, None)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn encode(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        width: u32,
+        height: u32,
+        method: Method,
+        timestamps: Option<&wgpu::QuerySet>,
+    ) -> Result<(), RenderError> {
+        let out = OutputFormat::from_texture_format(format).ok_or(RenderError::UnsupportedFormat(format))?;
+        let b = self.buffers.as_ref().ok_or(RenderError::NoScene)?;
+        let mut uniform = b.prepared_uniform;
+        uniform.width = width;
+        uniform.height = height;
+        self.queue.write_buffer(&b.scene, 0, bytemuck::bytes_of(&uniform));
+        let pipeline = self.pipeline(method, out).clone();
+        let (layout, _) = &self.layouts[&out];
+        let b = self.buffers.as_ref().expect("checked above");
+        let mut entries = vec![
+            entry(0, b.scene.as_entire_binding()),
+            entry(1, b.volumes.as_entire_binding()),
+            entry(2, b.lut.as_entire_binding()),
+            entry(3, b.scatter.as_entire_binding()),
+            entry(4, b.majorants.as_entire_binding()),
+            entry(5, wgpu::BindingResource::Sampler(&self.sampler)),
+        ];
+        for slot in 0..MAX_VOLUMES {
+            let view = self.textures.get(slot).map(|t| &t.view).unwrap_or(&self.dummy);
+            entries.push(entry(6 + slot as u32, wgpu::BindingResource::TextureView(view)));
+        }
+        entries.push(entry(14, wgpu::BindingResource::TextureView(target)));
+        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout,
+            entries: &entries,
+        });
+        let timestamp_writes = timestamps.map(|q| wgpu::ComputePassTimestampWrites {
+            query_set: q,
+            beginning_of_pass_write_index: Some(0),
+            end_of_pass_write_index: Some(1),
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(method.name()),
+            timestamp_writes,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
+        Ok(())
+    }
+
+    /// Renders a frame offscreen and reads back linear radiance and alpha.
+    pub fn render_image(&mut self, method: Method, width: u32, height: u32) -> Result<Image, RenderError> {
+        let target = self.offscreen(width, height);
+        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        self.render(&mut enc, &view, wgpu::TextureFormat::Rgba32Float, width, height, method)?;
+        let row = (width * 16).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let read = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: (row * height) as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        enc.copy_texture_to_buffer(
+            target.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &read,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+            },
+            target.size(),
+        );
+        self.queue.submit([enc.finish()]);
+        let bytes = self.map_read(&read)?;
+        let mut img = Image::new(width, height);
+        for y in 0..height as usize {
+            let line: &[f32] = bytemuck::cast_slice(&bytes[y * row as usize..][..width as usize * 16]);
+            for x in 0..width as usize {
+                img.pixels[y * width as usize + x].copy_from_slice(&line[4 * x..4 * x + 4]);
+            }
+        }
+        Ok(img)
+    }
+
+    /// Renders `warmup + frames` frames offscreen and returns the times (ms) of the last
+    /// `frames`: GPU timestamps when the device has TIMESTAMP_QUERY, else wall time from
+    /// submit to completion.
+    pub fn time_frames(
+        &mut self,
+        method: Method,
+        width: u32,
+        height: u32,
+        warmup: u32,
+        frames: u32,
+    ) -> Result<(Vec<f64>, TimeSource), RenderError> {
+        let target = self.offscreen(width, height);
+        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+        let stamps = self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let query = stamps.then(|| {
+            self.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("frame time"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            })
+        });
+        let resolve = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamps"),
+            size: 16,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let read = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamps read"),
+            size: 16,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let period = self.queue.get_timestamp_period() as f64;
+        let mut times = Vec::new();
+        for i in 0..warmup + frames {
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            self.encode(&mut enc, &view, wgpu::TextureFormat::Rgba32Float, width, height, method, query.as_ref())?;
+            if let Some(q) = &query {
+                enc.resolve_query_set(q, 0..2, &resolve, 0);
+                enc.copy_buffer_to_buffer(&resolve, 0, &read, 0, 16);
+            }
+            let start = Instant::now();
+            self.queue.submit([enc.finish()]);
+            let ms = if query.is_some() {
+                let bytes = self.map_read(&read)?;
+                let t: &[u64] = bytemuck::cast_slice(&bytes);
+                t[1].saturating_sub(t[0]) as f64 * period / 1e6
+            } else {
+                self.wait()?;
+                start.elapsed().as_secs_f64() * 1e3
+            };
+            if i >= warmup {
+                times.push(ms);
+            }
+        }
+        Ok((times, if stamps { TimeSource::Timestamp } else { TimeSource::Wall }))
+    }
+
+    fn offscreen(&self, width: u32, height: u32) -> wgpu::Texture {
+        self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("offscreen frame"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        })
+    }
+
+    fn wait(&self) -> Result<(), RenderError> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| RenderError::Gpu(e.to_string()))
+    }
+
+    fn map_read(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        rx.recv()
+            .map_err(|e| RenderError::Gpu(e.to_string()))?
+            .map_err(|e| RenderError::Gpu(e.to_string()))?;
+        let bytes = slice.get_mapped_range().map_err(|e| RenderError::Gpu(e.to_string()))?.to_vec();
+        buffer.unmap();
+        Ok(bytes)
+    }
+
+    fn pipeline(&mut self, method: Method, out: OutputFormat) -> &wgpu::ComputePipeline {
+        if !self.layouts.contains_key(&out) {
+            let l = layouts(&self.device, out);
+            self.layouts.insert(out, l);
+        }
+        let (_, pipeline_layout) = &self.layouts[&out];
+        let device = &self.device;
+        self.pipelines.entry((method, out)).or_insert_with(|| {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(method.name()),
+                source: wgpu::ShaderSource::Wgsl(compose(method, out).into()),
+            });
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(method.name()),
+                layout: Some(pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        })
+    }
+}
+
+fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry { binding, resource }
+}
+
+/// The bind-group layout of `shaders/common/bindings.wgsl` for output format `out`.
+fn layouts(device: &wgpu::Device, out: OutputFormat) -> (wgpu::BindGroupLayout, wgpu::PipelineLayout) {
+    let vis = wgpu::ShaderStages::COMPUTE;
+    let uniform = |b| wgpu::BindGroupLayoutEntry {
+        binding: b,
+        visibility: vis,
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    };
+    let storage = |b| wgpu::BindGroupLayoutEntry {
+        binding: b,
+        visibility: vis,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let mut entries = vec![uniform(0), uniform(1), storage(2), storage(3), storage(4)];
+    entries.push(wgpu::BindGroupLayoutEntry {
+        binding: 5,
+        visibility: vis,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+        count: None,
+    });
+    for slot in 0..MAX_VOLUMES as u32 {
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: 6 + slot,
+            visibility: vis,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D3,
+                multisampled: false,
+            },
+            count: None,
+        });
+    }
+    entries.push(wgpu::BindGroupLayoutEntry {
+        binding: 14,
+        visibility: vis,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format: out.texture_format(),
+            view_dimension: wgpu::TextureViewDimension::D2,
+        },
+        count: None,
+    });
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("lumivol"), entries: &entries });
+    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("lumivol"),
+        bind_group_layouts: &[Some(&bgl)],
+        immediate_size: 0,
+    });
+    (bgl, pl)
+}

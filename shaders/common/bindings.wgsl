@@ -1,0 +1,75 @@
+// The scene as the kernels see it: one uniform block of scene-wide values, a fixed
+// array of MAX_VOLUMES volume records, the baked transfer functions and majorant grids
+// in storage buffers, and one 3-D texture binding per volume slot (lavapipe has no
+// texture binding arrays, so the slots are fixed and unused ones hold a 1-voxel dummy).
+// Layouts match `lumivol_render::gpu_types` byte for byte.
+
+const MAX_VOLUMES: u32 = 8u;
+const LUT_SIZE: u32 = 256u;
+const MAX_SCATTER_SAMPLES: u32 = 15u;
+const BRICK: f32 = 8.0;
+const GRADIENT_EPS: f32 = 1e-6;
+const BIG: f32 = 3.0e38;
+
+const METHOD_PHONG: u32 = 0u;
+const METHOD_L1: u32 = 1u;
+const METHOD_L2: u32 = 2u;
+
+struct Scene {
+    cam_origin: vec3f,
+    tan_half_fov: f32,
+    cam_forward: vec3f,
+    width: u32,
+    cam_right: vec3f,
+    height: u32,
+    cam_up: vec3f,
+    volume_count: u32,
+    light_dir: vec3f,
+    step_mm: f32,
+    irradiance: vec3f,
+    shadow_step_mm: f32,
+    ambient: vec3f,
+    hg_g: f32,
+    seed: u32,
+    early_termination: f32,
+    max_scatter_samples: u32,
+    scatter_radius_mm: f32,
+    surface_gradient: f32,
+    specular: f32,
+    shininess: f32,
+    _pad: u32,
+    // xyz: offset in units of the scatter radius; w: distance falloff.
+    pattern: array<vec4f, 15>,
+}
+
+struct Volume {
+    index_from_world: mat4x4f,
+    gradient_to_world: mat3x3f,
+    dims: vec3f,
+    density: f32,
+    // s = clamp(texel * tex_scale + tex_offset, 0, 1): the texture's normalisation,
+    // the physical scaling and the window folded into one affine map.
+    tex_scale: f32,
+    tex_offset: f32,
+    majorant_offset: u32,
+    lut_offset: u32,
+    bricks: vec3u,
+    _pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> scene: Scene;
+@group(0) @binding(1) var<uniform> volumes: array<Volume, MAX_VOLUMES>;
+// Per volume LUT_SIZE entries of (albedo rgb, extinction per mm before density).
+@group(0) @binding(2) var<storage, read> lut_albedo_sigma: array<vec4f>;
+@group(0) @binding(3) var<storage, read> lut_scatter: array<f32>;
+@group(0) @binding(4) var<storage, read> majorants: array<f32>;
+@group(0) @binding(5) var volume_sampler: sampler;
+@group(0) @binding(6) var vol0: texture_3d<f32>;
+@group(0) @binding(7) var vol1: texture_3d<f32>;
+@group(0) @binding(8) var vol2: texture_3d<f32>;
+@group(0) @binding(9) var vol3: texture_3d<f32>;
+@group(0) @binding(10) var vol4: texture_3d<f32>;
+@group(0) @binding(11) var vol5: texture_3d<f32>;
+@group(0) @binding(12) var vol6: texture_3d<f32>;
+@group(0) @binding(13) var vol7: texture_3d<f32>;
+@group(0) @binding(14) var output: texture_storage_2d<OUTPUT_FORMAT, write>;

@@ -1,0 +1,18 @@
+// Shadow rays through all volumes (single scattering). One thread per pixel.
+#import bindings
+#import math
+#import sampling
+#import transfer
+#import gradient
+#import phase
+#import shading
+#import traversal
+#import march
+#import output
+
+const METHOD: u32 = METHOD_L1;
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3u) {
+    march_pixel(id.xy);
+}

@@ -1,0 +1,18 @@
+// L1 plus the gradient-guided scatter approximation. One thread per pixel.
+#import bindings
+#import math
+#import sampling
+#import transfer
+#import gradient
+#import phase
+#import shading
+#import traversal
+#import march
+#import output
+
+const METHOD: u32 = METHOD_L2;
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3u) {
+    march_pixel(id.xy);
+}

@@ -1,0 +1,81 @@
+//! The GPU kernels against their CPU twins on lavapipe (or any adapter): for every
+//! method and several small scenes, the same image within a stated tolerance.
+//!
+//! Tolerance: relRMSE < 1 % over pixels with signal and max |Δ| < 0.05 (linear radiance,
+//! where the brightest pixels are about 0.5). The two sides run the same arithmetic on
+//! the same samples with the same jitter; they differ only in the texture unit's
+//! trilinear filter and in f32 rounding of `exp`, `pow` and `sqrt`. Measured on llvmpipe
+//! (2026-12-13): f32 volumes agree to about 10⁻⁶ relRMSE; u8 volumes (r8unorm, filtered
+//! with 8-bit fixed-point weights) to 0.03–0.5 %, with single pixels up to 0.013 where a
+//! sample moves across a steep transfer-function edge. The bounds leave a factor of
+//! about two to four for other GPUs' filters.
+//!
+//! Run serially (one device); with no adapter the test fails and says how to install one.
+
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+use lumivol_core::compare::compare;
+use lumivol_core::demo::{demo_scene, marschner_lobb_volume, shell_volume};
+use lumivol_core::march::{Method, render};
+use lumivol_core::prepared::PreparedScene;
+use lumivol_core::transfer::TransferFunction;
+use lumivol_core::{Scene, SceneVolume};
+use lumivol_render::{GpuContext, Renderer};
+
+const REL_RMSE: f64 = 0.01;
+const MAX_ABS: f64 = 0.05;
+
+fn context() -> GpuContext {
+    GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
+}
+
+fn scenes() -> Vec<(&'static str, Scene)> {
+    let ml = Arc::new(marschner_lobb_volume(64, 1.0));
+    let tf = |name| TransferFunction::preset(name).unwrap();
+    let ml_vol = |tf_name| {
+        let mut v = SceneVolume::new(ml.clone(), tf(tf_name));
+        v.window = [0.3, 0.8];
+        v
+    };
+    let one = Scene::with_auto_camera(vec![ml_vol("translucent")]);
+    let pair = demo_scene("pair").unwrap();
+    // A small shell entirely inside the Marschner–Lobb cube.
+    let inner = Arc::new(shell_volume([24, 20, 28], Vec3::new(1.0, 1.2, 0.8), Vec3::new(3.0, -2.0, 1.0)));
+    let mut iv = SceneVolume::new(inner, tf("opaque"));
+    iv.window = [0.0, 220.0];
+    let nested = Scene::with_auto_camera(vec![ml_vol("translucent"), iv]);
+    // Two volumes far apart, one with a rotated affine.
+    let far = {
+        let mut d = (*ml).clone();
+        d.world_from_index = Mat4::from_translation(Vec3::new(90.0, 0.0, 0.0)) * Mat4::from_rotation_y(0.6) * d.world_from_index;
+        Arc::new(d)
+    };
+    let mut fv = SceneVolume::new(far, tf("mri-t1"));
+    fv.window = [0.2, 0.9];
+    let disjoint = Scene::with_auto_camera(vec![ml_vol("ct-bone"), fv]);
+    vec![("one volume", one), ("pair (spacings, flipped x)", pair), ("nested", nested), ("disjoint", disjoint)]
+}
+
+#[test]
+fn gpu_equals_cpu_for_every_method() {
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let (w, h) = (96, 64);
+    let mut failures = Vec::new();
+    for (name, scene) in scenes() {
+        renderer.set_scene(&scene).unwrap();
+        let prepared = PreparedScene::new(&scene);
+        for method in Method::ALL {
+            let gpu = renderer.render_image(method, w, h).unwrap();
+            let cpu = render(&prepared, method, w, h, &|_| {});
+            let c = compare(&gpu, &cpu, true).unwrap();
+            println!("{name} / {}: {c:?}", method.name());
+            assert!(c.pixels > 200, "{name}: the scene should cover the image");
+            if !(c.rel_rmse < REL_RMSE && c.max_abs < MAX_ABS) {
+                failures.push(format!("{name} / {}: {c:?}", method.name()));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "GPU differs from CPU:\n{}", failures.join("\n"));
+}
