@@ -41,20 +41,31 @@ fn scenes() -> Vec<(&'static str, Scene)> {
     let one = Scene::with_auto_camera(vec![ml_vol("translucent")]);
     let pair = demo_scene("pair").unwrap();
     // A small shell entirely inside the Marschner–Lobb cube.
-    let inner = Arc::new(shell_volume([24, 20, 28], Vec3::new(1.0, 1.2, 0.8), Vec3::new(3.0, -2.0, 1.0)));
+    let inner = Arc::new(shell_volume(
+        [24, 20, 28],
+        Vec3::new(1.0, 1.2, 0.8),
+        Vec3::new(3.0, -2.0, 1.0),
+    ));
     let mut iv = SceneVolume::new(inner, tf("opaque"));
     iv.window = [0.0, 220.0];
     let nested = Scene::with_auto_camera(vec![ml_vol("translucent"), iv]);
     // Two volumes far apart, one with a rotated affine.
     let far = {
         let mut d = (*ml).clone();
-        d.world_from_index = Mat4::from_translation(Vec3::new(90.0, 0.0, 0.0)) * Mat4::from_rotation_y(0.6) * d.world_from_index;
+        d.world_from_index = Mat4::from_translation(Vec3::new(90.0, 0.0, 0.0))
+            * Mat4::from_rotation_y(0.6)
+            * d.world_from_index;
         Arc::new(d)
     };
     let mut fv = SceneVolume::new(far, tf("mri-t1"));
     fv.window = [0.2, 0.9];
     let disjoint = Scene::with_auto_camera(vec![ml_vol("ct-bone"), fv]);
-    vec![("one volume", one), ("pair (spacings, flipped x)", pair), ("nested", nested), ("disjoint", disjoint)]
+    vec![
+        ("one volume", one),
+        ("pair (spacings, flipped x)", pair),
+        ("nested", nested),
+        ("disjoint", disjoint),
+    ]
 }
 
 #[test]
@@ -77,5 +88,9 @@ fn gpu_equals_cpu_for_every_method() {
             }
         }
     }
-    assert!(failures.is_empty(), "GPU differs from CPU:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "GPU differs from CPU:\n{}",
+        failures.join("\n")
+    );
 }

@@ -48,3 +48,16 @@ impl SceneArgs {
         }
     }
 }
+
+/// Parses `WIDTHxHEIGHT` (each side 1 to 16384 pixels).
+pub fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;
+    let parse = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("{v:?}: {e}"));
+    let (w, h) = (parse(w)?, parse(h)?);
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("each side must be 1 to 16384 pixels, got {w}x{h}"));
+    }
+    Ok((w, h))
+}

@@ -1,6 +1,7 @@
-//! `lumivol`: render volumes headlessly (CPU reference now, GPU with `lumivol-render`),
+//! `lumivol`: render volumes headlessly on the CPU reference or the GPU, time methods,
 //! inspect volume files and compare images.
 
+mod bench_cmd;
 mod compare_cmd;
 mod info_cmd;
 mod inputs;
@@ -25,6 +26,8 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// Print one JSON object per volume file: dims, datatype, spacing, range, affine, bounds.
     Info(info_cmd::InfoArgs),
+    /// Time Phong, L1 and L2 frames: one JSON line per method (GPU timestamps when available).
+    Bench(bench_cmd::BenchArgs),
     /// Compare an EXR against a reference EXR: one JSON line of error measures.
     Compare(compare_cmd::CompareArgs),
 }
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render_cmd::run(a),
         Command::Info(a) => info_cmd::run(a),
         Command::Compare(a) => compare_cmd::run(a),
+        Command::Bench(a) => bench_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -11,6 +11,8 @@ use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
 use serde_json::json;
 
+use lumivol_render::{GpuContext, Renderer};
+
 use crate::inputs::SceneArgs;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -44,7 +46,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "cpu")]
     backend: Backend,
     /// Image size in pixels.
-    #[arg(long, default_value = "512x384", value_parser = parse_size)]
+    #[arg(long, default_value = "512x384", value_parser = crate::inputs::parse_size)]
     size: (u32, u32),
     /// Paths per pixel (path method).
     #[arg(long, default_value_t = 64)]
@@ -73,24 +75,9 @@ pub struct RenderArgs {
     std_err_out: Option<PathBuf>,
 }
 
-fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;
-    let parse = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("{v:?}: {e}"));
-    let (w, h) = (parse(w)?, parse(h)?);
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err(format!("each side must be 1 to 16384 pixels, got {w}x{h}"));
-    }
-    Ok((w, h))
-}
-
 pub fn run(args: RenderArgs) -> Result<()> {
-    if args.backend == Backend::Gpu {
-        bail!(
-            "--backend gpu is not available yet: the wgpu kernels arrive with lumivol-render's \
-             GPU renderer; use --backend cpu"
-        );
+    if args.backend == Backend::Gpu && args.method == MethodArg::Path {
+        bail!("--method path runs on the CPU only; use --backend cpu");
     }
     let ext = args
         .out
@@ -121,6 +108,28 @@ pub fn run(args: RenderArgs) -> Result<()> {
     scene.settings.validate()?;
     scene.light.validate()?;
     let (w, h) = args.size;
+    let volumes = scene.volumes.iter().filter(|v| v.visible).count();
+    if args.backend == Backend::Gpu {
+        let method = to_method(args.method).expect("path refused above");
+        let ctx = GpuContext::new()?;
+        let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+        renderer.set_scene(&scene)?;
+        let start = Instant::now();
+        let image = renderer.render_image(method, w, h)?;
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        image.save(&args.out)?;
+        let line = json!({
+            "out": args.out.display().to_string(),
+            "method": method.name(),
+            "backend": "gpu",
+            "adapter": ctx.adapter_name(),
+            "size": [w, h],
+            "volumes": volumes,
+            "render_ms": (ms * 10.0).round() / 10.0,
+        });
+        println!("{line}");
+        return Ok(());
+    }
     let prepared = PreparedScene::new(&scene);
     let bar = progress_bar(h as u64);
     let tick = |rows: u32| bar.set_position(rows as u64);
@@ -135,11 +144,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             (r.mean, Some(r.std_err))
         }
         m => {
-            let method = match m {
-                MethodArg::Phong => Method::Phong,
-                MethodArg::L1 => Method::L1,
-                _ => Method::L2,
-            };
+            let method = to_method(m).expect("path handled above");
             (render(&prepared, method, w, h, &tick), None)
         }
     };
@@ -158,7 +163,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "method": method,
             "backend": "cpu",
             "size": [w, h],
-            "volumes": prepared.volumes.len(),
+            "volumes": volumes,
             "render_ms": (ms * 10.0).round() / 10.0,
             "threads": rayon_threads(),
     });
@@ -186,7 +191,16 @@ fn relative_noise(mean: &lumivol_core::Image, err: &lumivol_core::Image) -> f64 
     if m2 > 0.0 { (e2 / m2).sqrt() } else { 0.0 }
 }
 
-fn rayon_threads() -> usize {
+fn to_method(m: MethodArg) -> Option<Method> {
+    match m {
+        MethodArg::Phong => Some(Method::Phong),
+        MethodArg::L1 => Some(Method::L1),
+        MethodArg::L2 => Some(Method::L2),
+        MethodArg::Path => None,
+    }
+}
+
+pub fn rayon_threads() -> usize {
     std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1)

@@ -37,7 +37,8 @@ impl GpuContext {
     /// Picks an adapter (honouring `WGPU_BACKEND`, e.g. `vulkan`) and creates a device with
     /// the renderer's features and limits.
     pub fn new() -> Result<Self, RenderError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             ..Default::default()
@@ -49,11 +50,16 @@ impl GpuContext {
             required_limits: device_limits(&adapter),
             ..Default::default()
         };
-        let (device, queue) = pollster::block_on(adapter.request_device(&desc)).map_err(|e| RenderError::Device {
-            adapter: adapter.get_info().name,
-            message: e.to_string(),
-        })?;
-        Ok(GpuContext { adapter, device, queue })
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&desc)).map_err(|e| RenderError::Device {
+                adapter: adapter.get_info().name,
+                message: e.to_string(),
+            })?;
+        Ok(GpuContext {
+            adapter,
+            device,
+            queue,
+        })
     }
 
     /// The adapter's name and backend, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)`.

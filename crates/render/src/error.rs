@@ -20,12 +20,18 @@ pub enum RenderError {
         "volume {name:?} has dims {dims:?}, over this device's max_texture_dimension_3d of \
          {limit}; bricking of large volumes is not supported yet, so downsample it"
     )]
-    VolumeTooLarge { name: String, dims: [u32; 3], limit: u32 },
+    VolumeTooLarge {
+        name: String,
+        dims: [u32; 3],
+        limit: u32,
+    },
     /// More visible volumes than the kernels have slots.
     #[error("{count} visible volumes; the GPU renderer takes at most {max} at once")]
     TooManyVolumes { count: usize, max: usize },
     /// The target texture has a format no kernel writes.
-    #[error("cannot render into {0:?}: use Rgba32Float, Rgba16Float or Rgba8Unorm with STORAGE_BINDING")]
+    #[error(
+        "cannot render into {0:?}: use Rgba32Float, Rgba16Float or Rgba8Unorm with STORAGE_BINDING"
+    )]
     UnsupportedFormat(wgpu::TextureFormat),
     /// `render` was called before `set_scene`.
     #[error("no scene has been set")]

@@ -116,7 +116,11 @@ impl VolumeUniform {
             * vol.window_inv_width;
         VolumeUniform {
             index_from_world: vol.index_from_world.to_cols_array_2d(),
-            gradient_to_world: [g.x_axis.extend(0.0).to_array(), g.y_axis.extend(0.0).to_array(), g.z_axis.extend(0.0).to_array()],
+            gradient_to_world: [
+                g.x_axis.extend(0.0).to_array(),
+                g.y_axis.extend(0.0).to_array(),
+                g.z_axis.extend(0.0).to_array(),
+            ],
             dims: [d[0] as f32, d[1] as f32, d[2] as f32],
             density: vol.density,
             tex_scale,

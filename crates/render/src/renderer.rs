@@ -81,13 +81,24 @@ impl Renderer {
     /// changing a transfer function or the light uploads only small tables), baked
     /// transfer functions, majorant grids and uniforms.
     pub fn set_scene(&mut self, scene: &Scene) -> Result<(), RenderError> {
-        let visible: Vec<&Arc<_>> = scene.volumes.iter().filter(|v| v.visible).map(|v| &v.data).collect();
+        let visible: Vec<&Arc<_>> = scene
+            .volumes
+            .iter()
+            .filter(|v| v.visible)
+            .map(|v| &v.data)
+            .collect();
         if visible.len() > MAX_VOLUMES {
-            return Err(RenderError::TooManyVolumes { count: visible.len(), max: MAX_VOLUMES });
+            return Err(RenderError::TooManyVolumes {
+                count: visible.len(),
+                max: MAX_VOLUMES,
+            });
         }
         let mut textures = Vec::with_capacity(visible.len());
         for data in &visible {
-            let cached = self.textures.iter().position(|t| Arc::ptr_eq(&t.source, data));
+            let cached = self
+                .textures
+                .iter()
+                .position(|t| Arc::ptr_eq(&t.source, data));
             textures.push(match cached {
                 Some(i) => self.textures.swap_remove(i),
                 None => upload(&self.device, &self.queue, data)?,
@@ -110,7 +121,12 @@ impl Renderer {
         scatter.push(0.0);
         majorants.push(0.0);
         let buf = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
-            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+            self.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage,
+                })
         };
         let uniform = SceneUniform::new(&prepared, 1, 1);
         let u = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
@@ -156,12 +172,14 @@ impl Renderer {
         method: Method,
         timestamps: Option<&wgpu::QuerySet>,
     ) -> Result<(), RenderError> {
-        let out = OutputFormat::from_texture_format(format).ok_or(RenderError::UnsupportedFormat(format))?;
+        let out = OutputFormat::from_texture_format(format)
+            .ok_or(RenderError::UnsupportedFormat(format))?;
         let b = self.buffers.as_ref().ok_or(RenderError::NoScene)?;
         let mut uniform = b.prepared_uniform;
         uniform.width = width;
         uniform.height = height;
-        self.queue.write_buffer(&b.scene, 0, bytemuck::bytes_of(&uniform));
+        self.queue
+            .write_buffer(&b.scene, 0, bytemuck::bytes_of(&uniform));
         let pipeline = self.pipeline(method, out).clone();
         let (layout, _) = &self.layouts[&out];
         let b = self.buffers.as_ref().expect("checked above");
@@ -174,8 +192,15 @@ impl Renderer {
             entry(5, wgpu::BindingResource::Sampler(&self.sampler)),
         ];
         for slot in 0..MAX_VOLUMES {
-            let view = self.textures.get(slot).map(|t| &t.view).unwrap_or(&self.dummy);
-            entries.push(entry(6 + slot as u32, wgpu::BindingResource::TextureView(view)));
+            let view = self
+                .textures
+                .get(slot)
+                .map(|t| &t.view)
+                .unwrap_or(&self.dummy);
+            entries.push(entry(
+                6 + slot as u32,
+                wgpu::BindingResource::TextureView(view),
+            ));
         }
         entries.push(entry(14, wgpu::BindingResource::TextureView(target)));
         let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -199,11 +224,23 @@ impl Renderer {
     }
 
     /// Renders a frame offscreen and reads back linear radiance and alpha.
-    pub fn render_image(&mut self, method: Method, width: u32, height: u32) -> Result<Image, RenderError> {
+    pub fn render_image(
+        &mut self,
+        method: Method,
+        width: u32,
+        height: u32,
+    ) -> Result<Image, RenderError> {
         let target = self.offscreen(width, height);
         let view = target.create_view(&wgpu::TextureViewDescriptor::default());
         let mut enc = self.device.create_command_encoder(&Default::default());
-        self.render(&mut enc, &view, wgpu::TextureFormat::Rgba32Float, width, height, method)?;
+        self.render(
+            &mut enc,
+            &view,
+            wgpu::TextureFormat::Rgba32Float,
+            width,
+            height,
+            method,
+        )?;
         let row = (width * 16).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let read = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -215,7 +252,11 @@ impl Renderer {
             target.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
                 buffer: &read,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: None,
+                },
             },
             target.size(),
         );
@@ -223,7 +264,8 @@ impl Renderer {
         let bytes = self.map_read(&read)?;
         let mut img = Image::new(width, height);
         for y in 0..height as usize {
-            let line: &[f32] = bytemuck::cast_slice(&bytes[y * row as usize..][..width as usize * 16]);
+            let line: &[f32] =
+                bytemuck::cast_slice(&bytes[y * row as usize..][..width as usize * 16]);
             for x in 0..width as usize {
                 img.pixels[y * width as usize + x].copy_from_slice(&line[4 * x..4 * x + 4]);
             }
@@ -244,7 +286,10 @@ impl Renderer {
     ) -> Result<(Vec<f64>, TimeSource), RenderError> {
         let target = self.offscreen(width, height);
         let view = target.create_view(&wgpu::TextureViewDescriptor::default());
-        let stamps = self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let stamps = self
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY);
         let query = stamps.then(|| {
             self.device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("frame time"),
@@ -268,7 +313,15 @@ impl Renderer {
         let mut times = Vec::new();
         for i in 0..warmup + frames {
             let mut enc = self.device.create_command_encoder(&Default::default());
-            self.encode(&mut enc, &view, wgpu::TextureFormat::Rgba32Float, width, height, method, query.as_ref())?;
+            self.encode(
+                &mut enc,
+                &view,
+                wgpu::TextureFormat::Rgba32Float,
+                width,
+                height,
+                method,
+                query.as_ref(),
+            )?;
             if let Some(q) = &query {
                 enc.resolve_query_set(q, 0..2, &resolve, 0);
                 enc.copy_buffer_to_buffer(&resolve, 0, &read, 0, 16);
@@ -287,13 +340,24 @@ impl Renderer {
                 times.push(ms);
             }
         }
-        Ok((times, if stamps { TimeSource::Timestamp } else { TimeSource::Wall }))
+        Ok((
+            times,
+            if stamps {
+                TimeSource::Timestamp
+            } else {
+                TimeSource::Wall
+            },
+        ))
     }
 
     fn offscreen(&self, width: u32, height: u32) -> wgpu::Texture {
         self.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen frame"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -320,7 +384,10 @@ impl Renderer {
         rx.recv()
             .map_err(|e| RenderError::Gpu(e.to_string()))?
             .map_err(|e| RenderError::Gpu(e.to_string()))?;
-        let bytes = slice.get_mapped_range().map_err(|e| RenderError::Gpu(e.to_string()))?.to_vec();
+        let bytes = slice
+            .get_mapped_range()
+            .map_err(|e| RenderError::Gpu(e.to_string()))?
+            .to_vec();
         buffer.unmap();
         Ok(bytes)
     }
@@ -354,12 +421,19 @@ fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEn
 }
 
 /// The bind-group layout of `shaders/common/bindings.wgsl` for output format `out`.
-fn layouts(device: &wgpu::Device, out: OutputFormat) -> (wgpu::BindGroupLayout, wgpu::PipelineLayout) {
+fn layouts(
+    device: &wgpu::Device,
+    out: OutputFormat,
+) -> (wgpu::BindGroupLayout, wgpu::PipelineLayout) {
     let vis = wgpu::ShaderStages::COMPUTE;
     let uniform = |b| wgpu::BindGroupLayoutEntry {
         binding: b,
         visibility: vis,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
         count: None,
     };
     let storage = |b| wgpu::BindGroupLayoutEntry {
@@ -401,7 +475,10 @@ fn layouts(device: &wgpu::Device, out: OutputFormat) -> (wgpu::BindGroupLayout, 
         },
         count: None,
     });
-    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("lumivol"), entries: &entries });
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("lumivol"),
+        entries: &entries,
+    });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("lumivol"),
         bind_group_layouts: &[Some(&bgl)],

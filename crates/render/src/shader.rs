@@ -27,9 +27,13 @@ impl OutputFormat {
 
     /// The format for a wgpu texture format, if kernels can write it.
     pub fn from_texture_format(f: wgpu::TextureFormat) -> Option<Self> {
-        [OutputFormat::Rgba32Float, OutputFormat::Rgba16Float, OutputFormat::Rgba8Unorm]
-            .into_iter()
-            .find(|o| o.texture_format() == f)
+        [
+            OutputFormat::Rgba32Float,
+            OutputFormat::Rgba16Float,
+            OutputFormat::Rgba8Unorm,
+        ]
+        .into_iter()
+        .find(|o| o.texture_format() == f)
     }
 
     fn wgsl(self) -> &'static str {
@@ -84,7 +88,9 @@ pub fn compose(method: Method, format: OutputFormat) -> String {
         seen.push(name);
         let text = if name == "output" {
             match format {
-                OutputFormat::Rgba8Unorm => include_str!("../../../shaders/common/output_srgb.wgsl"),
+                OutputFormat::Rgba8Unorm => {
+                    include_str!("../../../shaders/common/output_srgb.wgsl")
+                }
                 _ => include_str!("../../../shaders/common/output_linear.wgsl"),
             }
         } else {
@@ -105,14 +111,21 @@ mod tests {
     #[test]
     fn every_kernel_validates() {
         for method in Method::ALL {
-            for format in [OutputFormat::Rgba32Float, OutputFormat::Rgba16Float, OutputFormat::Rgba8Unorm] {
+            for format in [
+                OutputFormat::Rgba32Float,
+                OutputFormat::Rgba16Float,
+                OutputFormat::Rgba8Unorm,
+            ] {
                 let src = compose(method, format);
                 let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| {
                     panic!("{method:?}/{format:?}: {}", e.emit_to_string(&src))
                 });
-                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-                    .validate(&module)
-                    .unwrap_or_else(|e| panic!("{method:?}/{format:?}: {e:?}"));
+                naga::valid::Validator::new(
+                    naga::valid::ValidationFlags::all(),
+                    naga::valid::Capabilities::all(),
+                )
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("{method:?}/{format:?}: {e:?}"));
                 assert!(module.entry_points.iter().any(|e| e.name == "main"));
             }
         }

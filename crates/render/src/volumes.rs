@@ -30,7 +30,11 @@ pub struct VolumeTexture {
 }
 
 /// Uploads `data` as a 3-D texture, checking the device's size limit and features.
-pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, data: &Arc<VolumeData>) -> Result<VolumeTexture, RenderError> {
+pub fn upload(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    data: &Arc<VolumeData>,
+) -> Result<VolumeTexture, RenderError> {
     let limit = device.limits().max_texture_dimension_3d;
     if data.dims.iter().any(|&d| d > limit) {
         return Err(RenderError::VolumeTooLarge {
@@ -53,7 +57,11 @@ pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, data: &Arc<VolumeData>
         }
     };
     let (format, bytes, texel): (wgpu::TextureFormat, Vec<u8>, TexelMap) = match &data.voxels {
-        Voxels::U8(v) => (wgpu::TextureFormat::R8Unorm, v.clone(), TexelMap { a: 255.0, b: 0.0 }),
+        Voxels::U8(v) => (
+            wgpu::TextureFormat::R8Unorm,
+            v.clone(),
+            TexelMap { a: 255.0, b: 0.0 },
+        ),
         Voxels::U16(v) if norm16 => (
             wgpu::TextureFormat::R16Unorm,
             bytemuck::cast_slice(v).to_vec(),
@@ -64,36 +72,52 @@ pub fn upload(device: &wgpu::Device, queue: &wgpu::Queue, data: &Arc<VolumeData>
             (
                 wgpu::TextureFormat::R16Unorm,
                 bytemuck::cast_slice(&u).to_vec(),
-                TexelMap { a: 65535.0, b: -32768.0 },
+                TexelMap {
+                    a: 65535.0,
+                    b: -32768.0,
+                },
             )
         }
         Voxels::U16(_) | Voxels::I16(_) => {
             need_float("16-bit voxels without TEXTURE_FORMAT_16BIT_NORM")?;
             let f: Vec<f32> = (0..data.voxels.len()).map(|i| data.voxels.get(i)).collect();
-            (wgpu::TextureFormat::R32Float, bytemuck::cast_slice(&f).to_vec(), TexelMap { a: 1.0, b: 0.0 })
+            (
+                wgpu::TextureFormat::R32Float,
+                bytemuck::cast_slice(&f).to_vec(),
+                TexelMap { a: 1.0, b: 0.0 },
+            )
         }
         Voxels::F32(v) => {
             need_float("f32 voxels")?;
-            (wgpu::TextureFormat::R32Float, bytemuck::cast_slice(v).to_vec(), TexelMap { a: 1.0, b: 0.0 })
+            (
+                wgpu::TextureFormat::R32Float,
+                bytemuck::cast_slice(v).to_vec(),
+                TexelMap { a: 1.0, b: 0.0 },
+            )
         }
     };
     let [w, h, d] = data.dims;
-    let view = device.create_texture_with_data(
-        queue,
-        &wgpu::TextureDescriptor {
-            label: Some(&data.name),
-            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        },
-        wgpu::util::TextureDataOrder::LayerMajor,
-        &bytes,
-    )
-    .create_view(&wgpu::TextureViewDescriptor::default());
+    let view = device
+        .create_texture_with_data(
+            queue,
+            &wgpu::TextureDescriptor {
+                label: Some(&data.name),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: d,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &bytes,
+        )
+        .create_view(&wgpu::TextureViewDescriptor::default());
     Ok(VolumeTexture {
         source: data.clone(),
         view,
@@ -109,7 +133,11 @@ pub fn dummy(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
             queue,
             &wgpu::TextureDescriptor {
                 label: Some("empty volume slot"),
-                size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D3,

@@ -1,0 +1,128 @@
+//! `lumivol bench …`: frame times per method, one JSON line each.
+
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use lumivol_core::march::{Method, render};
+use lumivol_core::prepared::PreparedScene;
+use lumivol_render::{GpuContext, Renderer, TimeSource};
+use serde_json::json;
+
+use crate::inputs::SceneArgs;
+use crate::render_cmd::{Backend, rayon_threads};
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Comma-separated methods to time, in order.
+    #[arg(long, default_value = "phong,l1,l2", value_delimiter = ',')]
+    methods: Vec<String>,
+    /// Where to render.
+    #[arg(long, value_enum, default_value = "gpu")]
+    backend: Backend,
+    /// Image size in pixels.
+    #[arg(long, default_value = "512x384", value_parser = crate::inputs::parse_size)]
+    size: (u32, u32),
+    /// Timed frames per method.
+    #[arg(long, default_value_t = 10)]
+    frames: u32,
+    /// Untimed frames before them (pipeline creation, caches).
+    #[arg(long, default_value_t = 2)]
+    warmup: u32,
+    /// Primary step in mm (overrides settings.step_mm).
+    #[arg(long)]
+    step_mm: Option<f32>,
+}
+
+/// Median, minimum and maximum of `ms`.
+pub fn stats(ms: &[f64]) -> (f64, f64, f64) {
+    let mut v = ms.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let median = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    (median, v[0], v[n - 1])
+}
+
+pub fn run(args: BenchArgs) -> Result<()> {
+    let methods = args
+        .methods
+        .iter()
+        .map(|m| {
+            Method::from_name(m.trim()).ok_or_else(|| {
+                anyhow::anyhow!("--methods: unknown method {m:?}; use phong, l1, l2")
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let mut scene = args.scene.scene()?;
+    if let Some(s) = args.step_mm {
+        scene.settings.step_mm = s;
+        scene.settings.validate()?;
+    }
+    let (w, h) = args.size;
+    let volumes = scene.volumes.iter().filter(|v| v.visible).count();
+    let gpu = match args.backend {
+        Backend::Gpu => {
+            let ctx = GpuContext::new()?;
+            let mut r = Renderer::new(&ctx.device, &ctx.queue);
+            r.set_scene(&scene)?;
+            Some((ctx, r))
+        }
+        Backend::Cpu => None,
+    };
+    let prepared = PreparedScene::new(&scene);
+    let mut gpu = gpu;
+    for method in methods {
+        let (times, source, adapter) = match &mut gpu {
+            Some((ctx, r)) => {
+                let (t, s) = r.time_frames(method, w, h, args.warmup, args.frames)?;
+                (
+                    t,
+                    if s == TimeSource::Timestamp {
+                        "gpu_timestamp"
+                    } else {
+                        "wall"
+                    },
+                    ctx.adapter_name(),
+                )
+            }
+            None => {
+                let mut t = Vec::new();
+                for i in 0..args.warmup + args.frames {
+                    let start = Instant::now();
+                    render(&prepared, method, w, h, &|_| {});
+                    if i >= args.warmup {
+                        t.push(start.elapsed().as_secs_f64() * 1e3);
+                    }
+                }
+                (t, "wall", format!("cpu ({} threads)", rayon_threads()))
+            }
+        };
+        let (median, min, max) = stats(&times);
+        let round = |v: f64| (v * 1000.0).round() / 1000.0;
+        println!(
+            "{}",
+            json!({
+                "method": method.name(),
+                "backend": if gpu.is_some() { "gpu" } else { "cpu" },
+                "adapter": adapter,
+                "size": [w, h],
+                "volumes": volumes,
+                "frames": args.frames,
+                "ms_median": round(median),
+                "ms_min": round(min),
+                "ms_max": round(max),
+                "timing": source,
+            })
+        );
+    }
+    Ok(())
+}
