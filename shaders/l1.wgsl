@@ -1,13 +1,11 @@
 // Shadow rays through all volumes (single scattering). One thread per pixel.
 #import bindings
 #import math
-#import sampling
-#import transfer
-#import gradient
 #import phase
 #import shading
-#import traversal
 #import march
+#import volume
+#import loops
 #import output
 
 const METHOD: u32 = METHOD_L1;

@@ -2,6 +2,7 @@
 // array of MAX_VOLUMES volume records, the baked transfer functions and majorant grids
 // in storage buffers, and one 3-D texture binding per volume slot (lavapipe has no
 // texture binding arrays, so the slots are fixed and unused ones hold a 1-voxel dummy).
+// Also the small types every kernel shares.
 // Layouts match `lumivol_render::gpu_types` byte for byte.
 
 const MAX_VOLUMES: u32 = 8u;
@@ -73,3 +74,26 @@ struct Volume {
 @group(0) @binding(12) var vol6: texture_3d<f32>;
 @group(0) @binding(13) var vol7: texture_3d<f32>;
 @group(0) @binding(14) var output: texture_storage_2d<OUTPUT_FORMAT, write>;
+
+// A transfer-function lookup. Twin: lumivol_core::transfer::Material.
+struct Material {
+    albedo: vec3f,
+    sigma: f32,
+    scatter: f32,
+}
+
+// One volume's sample. Twin: lumivol_core::march::VolumeSample (`valid` = Some).
+struct VolumeSample {
+    material: Material,
+    gradient: vec3f,
+    surfaceness: f32,
+    valid: bool,
+}
+
+// What sample_point gathers over the volumes at one point: total extinction, the
+// extinction-weighted source, and the shadow-ray transmittance (< 0 until cast).
+struct PointSample {
+    sigma: f32,
+    source: vec3f,
+    t_light: f32,
+}

@@ -1,29 +1,8 @@
-// The front-to-back march over all volumes with the Phong, L1 or L2 source term.
-// Twin: lumivol_core::march. The including kernel defines `const METHOD: u32`.
-
-struct VolumeSample {
-    material: Material,
-    gradient: vec3f,
-    surfaceness: f32,
-    valid: bool,
-}
-
-fn sample_volume(v: u32, x: vec3f) -> VolumeSample {
-    var vs: VolumeSample;
-    vs.valid = false;
-    let p = to_index(v, x);
-    if !inside_box(volumes[v].dims, p) || majorant_lookup(v, p) == 0.0 {
-        return vs;
-    }
-    vs.material = classify(v, sample_s(v, p));
-    if vs.material.sigma <= 0.0 {
-        return vs;
-    }
-    vs.gradient = gradient_world(v, p);
-    vs.surfaceness = surfaceness(length(vs.gradient), scene.surface_gradient);
-    vs.valid = true;
-    return vs;
-}
+// The front-to-back march over all volumes with the Phong, L1 or L2 source term: the
+// parts that do not read a particular volume. Twin: lumivol_core::march (and
+// march::shadow_transmittance). The kernel file defines `const METHOD: u32`; the
+// loops over volumes (union_interval, last_exit, extinction_at, sample_point) are
+// generated per volume count by the composer.
 
 fn shade_sample(vs: VolumeSample, to_eye: vec3f, t_light: f32) -> vec3f {
     let n = facing_normal(vs.gradient, to_eye);
@@ -36,67 +15,46 @@ fn scatter_count(max_samples: u32, surface: f32) -> u32 {
     return min(u32(ceil(f32(max_samples) * (1.0 - surface))), max_samples);
 }
 
-fn scatter_l2(v: u32, x: vec3f, vs: VolumeSample) -> vec3f {
-    let n = scatter_count(scene.max_scatter_samples, vs.surfaceness);
-    if n == 0u {
-        return vec3f(0.0);
+// L_k of one scatter sample `sk` at distance r (mm) from the sample `vs`, before its
+// weight: albedo · two-point transmittance · HG at the paper's gradient angle.
+fn scatter_contribution(vs: VolumeSample, g_hat: vec3f, has_g: bool, sk: VolumeSample, r: f32) -> vec3f {
+    let gk = length(sk.gradient);
+    var c = 0.0;
+    if has_g && gk > GRADIENT_EPS {
+        c = clamp(1.0 - dot(g_hat, sk.gradient / gk), -1.0, 1.0);
     }
-    let g_len = length(vs.gradient);
-    let has_g = g_len > GRADIENT_EPS;
-    let g_hat = select(vec3f(0.0), vs.gradient / g_len, has_g);
-    let axis = select(scene.light_dir, -g_hat, has_g);
-    let tb = orthonormal_basis(axis);
-    var sum = vec3f(0.0);
-    var weight = 0.0;
-    for (var k = 0u; k < n; k++) {
-        let sp = scene.pattern[k];
-        let o = sp.xyz * scene.scatter_radius_mm;
-        let xk = x + o.x * tb[0] + o.y * tb[1] + o.z * axis;
-        let r = length(o);
-        let sk = sample_volume(v, xk);
-        if sk.valid {
-            let w = sp.w * (0.25 + sk.surfaceness);
-            let gk = length(sk.gradient);
-            var c = 0.0;
-            if has_g && gk > GRADIENT_EPS {
-                c = clamp(1.0 - dot(g_hat, sk.gradient / gk), -1.0, 1.0);
-            }
-            let atten = exp(-0.5 * (vs.material.sigma + sk.material.sigma) * r);
-            sum += w * sk.material.albedo * atten * hg_phase(c, scene.hg_g);
-            weight += w;
-        } else {
-            weight += 0.25 * sp.w;
-        }
-    }
-    return sum / weight;
+    let atten = exp(-0.5 * (vs.material.sigma + sk.material.sigma) * r);
+    return sk.material.albedo * atten * hg_phase(c, scene.hg_g);
 }
 
-// (total extinction, extinction-weighted source) at world point x.
-fn sample_point(x: vec3f, to_eye: vec3f) -> vec4f {
-    var sigma = 0.0;
-    var source = vec3f(0.0);
-    var t_light = -1.0;
-    for (var v = 0u; v < scene.volume_count; v++) {
-        let vs = sample_volume(v, x);
-        if !vs.valid {
-            continue;
-        }
-        if t_light < 0.0 {
-            if METHOD == METHOD_PHONG {
-                t_light = 1.0;
-            } else {
-                t_light = shadow_transmittance(x, scene.light_dir);
-            }
-        }
-        var s = shade_sample(vs, to_eye, t_light);
-        if METHOD == METHOD_L2 && vs.material.scatter > 0.0 && t_light > 0.0 {
-            let extra = scatter_l2(v, x, vs);
-            s += vs.material.albedo * vs.material.scatter * scene.irradiance * t_light * extra;
-        }
-        sigma += vs.material.sigma;
-        source += vs.material.sigma * s;
+fn shadow_transmittance(x: vec3f, to_light: vec3f) -> f32 {
+    let t_exit = last_exit(x, to_light);
+    if t_exit <= 0.0 {
+        return 1.0;
     }
-    return vec4f(source, sigma);
+    let n = u32(max(ceil(t_exit / scene.shadow_step_mm), 1.0));
+    let dt = t_exit / f32(n);
+    let tau_max = -log(max(scene.early_termination, 1e-30));
+    var tau = 0.0;
+    for (var i = 0u; i < n; i++) {
+        tau += extinction_at(x + (f32(i) + 0.5) * dt * to_light) * dt;
+        if tau > tau_max {
+            return 0.0;
+        }
+    }
+    return exp(-tau);
+}
+
+// The light transmittance at x, cast once per point by the first volume with matter.
+fn light_at(x: vec3f, ps: ptr<function, PointSample>) -> f32 {
+    if (*ps).t_light < 0.0 {
+        if METHOD == METHOD_PHONG {
+            (*ps).t_light = 1.0;
+        } else {
+            (*ps).t_light = shadow_transmittance(x, scene.light_dir);
+        }
+    }
+    return (*ps).t_light;
 }
 
 struct Accum {
@@ -128,12 +86,13 @@ fn march_ray(origin: vec3f, dir: vec3f, jitter: f32) -> vec4f {
             break;
         }
         k += 1u;
-        let ss = sample_point(origin + t * dir, to_eye);
-        composite(&acc, ss.w, ss.xyz, step);
+        let ps = sample_point(origin + t * dir, to_eye);
+        composite(&acc, ps.sigma, ps.source, step);
     }
     return vec4f(acc.radiance, 1.0 - acc.transmittance);
 }
 
+// Twin: lumivol_core::camera::CameraFrame::ray.
 fn camera_ray_dir(x: u32, y: u32) -> vec3f {
     let w = f32(scene.width);
     let h = f32(scene.height);

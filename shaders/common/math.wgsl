@@ -1,4 +1,6 @@
-// Hashing and small vector helpers. Twins: lumivol_core::rng, march::orthonormal_basis.
+// Hashing and small geometric helpers. Twins: lumivol_core::rng::{pcg_hash,
+// unit_float, pixel_jitter}, march::orthonormal_basis, volume::inside_box,
+// gradient::surfaceness, image::linear_to_srgb.
 
 fn pcg_hash(v: u32) -> u32 {
     let state = v * 747796405u + 2891336453u;
@@ -23,6 +25,45 @@ fn orthonormal_basis(axis: vec3f) -> array<vec3f, 2> {
         vec3f(1.0 + sign * axis.x * axis.x * a, sign * b, -sign * axis.x),
         vec3f(b, sign + axis.y * axis.y * a, -axis.y),
     );
+}
+
+fn inside_box(dims: vec3f, p: vec3f) -> bool {
+    return all(p >= vec3f(-0.5)) && all(p <= dims - 0.5);
+}
+
+fn surfaceness(gradient_magnitude: f32, surface_gradient: f32) -> f32 {
+    let x = gradient_magnitude / surface_gradient;
+    return 1.0 - exp(-(x * x * x));
+}
+
+// The interval (t_enter, t_exit) in world mm where the ray is inside the box
+// [-0.5, dims-0.5] of the volume with this index-from-world matrix; t_enter >= t_exit
+// when it misses. Twin: lumivol_core::traversal::ray_box.
+fn ray_box_index(m: mat4x4f, dims: vec3f, origin: vec3f, dir: vec3f) -> vec2f {
+    let o = (m * vec4f(origin, 1.0)).xyz;
+    let d = (m * vec4f(dir, 0.0)).xyz;
+    let lo = vec3f(-0.5);
+    let hi = dims - 0.5;
+    var t0 = -BIG;
+    var t1 = BIG;
+    for (var a = 0u; a < 3u; a++) {
+        if abs(d[a]) < 1e-12 {
+            if o[a] < lo[a] || o[a] > hi[a] {
+                return vec2f(1.0, 0.0);
+            }
+            continue;
+        }
+        let inv = 1.0 / d[a];
+        let ta = (lo[a] - o[a]) * inv;
+        let tb = (hi[a] - o[a]) * inv;
+        t0 = max(t0, min(ta, tb));
+        t1 = min(t1, max(ta, tb));
+    }
+    t0 = max(t0, 0.0);
+    if t0 < t1 {
+        return vec2f(t0, t1);
+    }
+    return vec2f(1.0, 0.0);
 }
 
 fn linear_to_srgb(v: f32) -> f32 {

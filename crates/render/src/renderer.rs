@@ -44,7 +44,7 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     layouts: HashMap<OutputFormat, (wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
-    pipelines: HashMap<(Method, OutputFormat), wgpu::ComputePipeline>,
+    pipelines: HashMap<(Method, OutputFormat, usize), wgpu::ComputePipeline>,
     sampler: wgpu::Sampler,
     dummy: wgpu::TextureView,
     textures: Vec<VolumeTexture>,
@@ -180,7 +180,8 @@ impl Renderer {
         uniform.height = height;
         self.queue
             .write_buffer(&b.scene, 0, bytemuck::bytes_of(&uniform));
-        let pipeline = self.pipeline(method, out).clone();
+        let count = self.textures.len();
+        let pipeline = self.pipeline(method, out, count).clone();
         let (layout, _) = &self.layouts[&out];
         let b = self.buffers.as_ref().expect("checked above");
         let mut entries = vec![
@@ -392,27 +393,34 @@ impl Renderer {
         Ok(bytes)
     }
 
-    fn pipeline(&mut self, method: Method, out: OutputFormat) -> &wgpu::ComputePipeline {
+    fn pipeline(
+        &mut self,
+        method: Method,
+        out: OutputFormat,
+        volumes: usize,
+    ) -> &wgpu::ComputePipeline {
         if !self.layouts.contains_key(&out) {
             let l = layouts(&self.device, out);
             self.layouts.insert(out, l);
         }
         let (_, pipeline_layout) = &self.layouts[&out];
         let device = &self.device;
-        self.pipelines.entry((method, out)).or_insert_with(|| {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(method.name()),
-                source: wgpu::ShaderSource::Wgsl(compose(method, out).into()),
-            });
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(method.name()),
-                layout: Some(pipeline_layout),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
+        self.pipelines
+            .entry((method, out, volumes))
+            .or_insert_with(|| {
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(method.name()),
+                    source: wgpu::ShaderSource::Wgsl(compose(method, out, volumes).into()),
+                });
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(method.name()),
+                    layout: Some(pipeline_layout),
+                    module: &module,
+                    entry_point: Some("main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
             })
-        })
     }
 }
 

@@ -1,6 +1,13 @@
 //! The WGSL sources and their assembly: each kernel file in `shaders/` names the shared
 //! modules it needs with `#import NAME` lines (`shaders/common/NAME.wgsl`); the
 //! composer pastes each module once, in order, and fills in the output format.
+//!
+//! Two imports are special. `volume` is a per-slot template: it is pasted once per
+//! visible volume with `SLOT` replaced by the slot number. `loops` is generated: the
+//! loops over volumes (`union_interval`, `last_exit`, `extinction_at`, `sample_point`)
+//! unrolled into calls of the per-slot functions. So a pipeline is built per method,
+//! output format and volume count (on first use; a few ms each), and no kernel ever
+//! picks a texture with a runtime index.
 
 use lumivol_core::Method;
 
@@ -59,20 +66,37 @@ pub fn module_source(name: &str) -> Option<&'static str> {
     Some(match name {
         "bindings" => include_str!("../../../shaders/common/bindings.wgsl"),
         "math" => include_str!("../../../shaders/common/math.wgsl"),
-        "sampling" => include_str!("../../../shaders/common/sampling.wgsl"),
-        "transfer" => include_str!("../../../shaders/common/transfer.wgsl"),
-        "gradient" => include_str!("../../../shaders/common/gradient.wgsl"),
         "phase" => include_str!("../../../shaders/common/phase.wgsl"),
         "shading" => include_str!("../../../shaders/common/shading.wgsl"),
-        "traversal" => include_str!("../../../shaders/common/traversal.wgsl"),
         "march" => include_str!("../../../shaders/common/march.wgsl"),
-        "output" => return None,
+        "volume" => include_str!("../../../shaders/common/volume.wgsl"),
         _ => return None,
     })
 }
 
-/// The complete WGSL of `method`'s kernel writing `format`.
-pub fn compose(method: Method, format: OutputFormat) -> String {
+/// The loops over `volumes` slots, unrolled.
+fn loops(volumes: usize) -> String {
+    let each = |f: &dyn Fn(usize) -> String| (0..volumes).map(f).collect::<String>();
+    format!(
+        "// Generated for {volumes} volume(s): the loops over volumes, unrolled.\n\
+         fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {{\n    var r = vec2f(BIG, -BIG);\n    var i: vec2f;\n{}    return r;\n}}\n\n\
+         fn last_exit(origin: vec3f, dir: vec3f) -> f32 {{\n    var t = 0.0;\n    var i: vec2f;\n{}    return t;\n}}\n\n\
+         fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n\
+         fn sample_point(x: vec3f, to_eye: vec3f) -> PointSample {{\n    var ps = PointSample(0.0, vec3f(0.0), -1.0);\n{}    return ps;\n}}\n",
+        each(&|k| format!(
+            "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ r = vec2f(min(r.x, i.x), max(r.y, i.y)); }}\n"
+        )),
+        each(&|k| format!(
+            "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ t = max(t, i.y); }}\n"
+        )),
+        each(&|k| format!("    sigma += volume_extinction_{k}(x);\n")),
+        each(&|k| format!("    accumulate_{k}(x, to_eye, &ps);\n")),
+    )
+}
+
+/// The complete WGSL of `method`'s kernel writing `format` for `volumes` visible
+/// volumes (at most [`crate::gpu_types::MAX_VOLUMES`]).
+pub fn compose(method: Method, format: OutputFormat, volumes: usize) -> String {
     let mut out = String::new();
     let mut seen = Vec::new();
     for line in kernel_source(method).lines() {
@@ -86,18 +110,25 @@ pub fn compose(method: Method, format: OutputFormat) -> String {
             continue;
         }
         seen.push(name);
-        let text = if name == "output" {
-            match format {
+        out.push_str(&format!("// ---- {name} ----\n"));
+        match name {
+            "output" => out.push_str(match format {
                 OutputFormat::Rgba8Unorm => {
                     include_str!("../../../shaders/common/output_srgb.wgsl")
                 }
                 _ => include_str!("../../../shaders/common/output_linear.wgsl"),
+            }),
+            "volume" => {
+                let template = module_source(name).expect("volume template");
+                for k in 0..volumes {
+                    out.push_str(&template.replace("SLOT", &k.to_string()));
+                }
             }
-        } else {
-            module_source(name).unwrap_or_else(|| panic!("shaders: unknown module {name:?}"))
-        };
-        out.push_str(&format!("// ---- {name} ----\n"));
-        out.push_str(text);
+            "loops" => out.push_str(&loops(volumes)),
+            _ => out.push_str(
+                module_source(name).unwrap_or_else(|| panic!("shaders: unknown module {name:?}")),
+            ),
+        }
         out.push('\n');
     }
     out.replace("OUTPUT_FORMAT", format.wgsl())
@@ -110,22 +141,29 @@ mod tests {
     /// Every kernel for every output format parses and validates with naga (no GPU).
     #[test]
     fn every_kernel_validates() {
+        let formats = [
+            OutputFormat::Rgba32Float,
+            OutputFormat::Rgba16Float,
+            OutputFormat::Rgba8Unorm,
+        ];
         for method in Method::ALL {
-            for format in [
-                OutputFormat::Rgba32Float,
-                OutputFormat::Rgba16Float,
-                OutputFormat::Rgba8Unorm,
-            ] {
-                let src = compose(method, format);
+            for (format, volumes) in formats
+                .into_iter()
+                .flat_map(|f| [(f, 0), (f, 1), (f, 2), (f, 8)])
+            {
+                let src = compose(method, format, volumes);
                 let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| {
-                    panic!("{method:?}/{format:?}: {}", e.emit_to_string(&src))
+                    panic!(
+                        "{method:?}/{format:?}/{volumes}: {}",
+                        e.emit_to_string(&src)
+                    )
                 });
                 naga::valid::Validator::new(
                     naga::valid::ValidationFlags::all(),
                     naga::valid::Capabilities::all(),
                 )
                 .validate(&module)
-                .unwrap_or_else(|e| panic!("{method:?}/{format:?}: {e:?}"));
+                .unwrap_or_else(|e| panic!("{method:?}/{format:?}/{volumes}: {e:?}"));
                 assert!(module.entry_points.iter().any(|e| e.name == "main"));
             }
         }
@@ -133,8 +171,11 @@ mod tests {
 
     #[test]
     fn modules_are_pasted_once() {
-        let src = compose(Method::L2, OutputFormat::Rgba32Float);
+        let src = compose(Method::L2, OutputFormat::Rgba32Float, 3);
         assert_eq!(src.matches("fn pcg_hash").count(), 1);
+        assert_eq!(src.matches("fn sample_volume_").count(), 3);
+        assert!(src.contains("fn scatter_l2_2(") && !src.contains("SLOT"));
+        assert!(!src.contains("textureSampleLevel(vol3"));
         assert!(!src.contains("#import"));
         assert!(!src.contains("OUTPUT_FORMAT"));
     }
