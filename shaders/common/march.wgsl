@@ -17,14 +17,14 @@ fn scatter_count(max_samples: u32, surface: f32) -> u32 {
 
 // L_k of one scatter sample `sk` at distance r (mm) from the sample `vs`, before its
 // weight: albedo · two-point transmittance · HG at the paper's gradient angle.
-fn scatter_contribution(vs: VolumeSample, g_hat: vec3f, has_g: bool, sk: VolumeSample, r: f32) -> vec3f {
+fn scatter_contribution(vs: VolumeSample, g_hat: vec3f, has_g: bool, sk: VolumeSample, r: f32, g: f32) -> vec3f {
     let gk = length(sk.gradient);
     var c = 0.0;
     if has_g && gk > GRADIENT_EPS {
         c = clamp(1.0 - dot(g_hat, sk.gradient / gk), -1.0, 1.0);
     }
     let atten = exp(-0.5 * (vs.material.sigma + sk.material.sigma) * r);
-    return sk.material.albedo * atten * hg_phase(c, scene.hg_g);
+    return sk.material.albedo * atten * hg_phase(c, g);
 }
 
 fn shadow_transmittance(x: vec3f, to_light: vec3f) -> f32 {

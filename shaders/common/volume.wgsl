@@ -99,7 +99,7 @@ fn scatter_l2_SLOT(x: vec3f, vs: VolumeSample) -> vec3f {
         let sk = sample_volume_SLOT(x + o.x * tb[0] + o.y * tb[1] + o.z * axis);
         if sk.valid {
             let w = sp.w * (0.25 + sk.surfaceness);
-            sum += w * scatter_contribution(vs, g_hat, has_g, sk, length(o));
+            sum += w * scatter_contribution(vs, g_hat, has_g, sk, length(o), scene.hg_g);
             weight += w;
         } else {
             weight += 0.25 * sp.w;

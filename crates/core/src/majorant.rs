@@ -118,3 +118,10 @@ impl MajorantGrid {
         (0..3).any(|a| p[a] < -0.5 - REACH_VOXELS || p[a] > dims[a] as f32 - 0.5 + REACH_VOXELS)
     }
 }
+
+/// The majorant of volume `vol` at index point `p` (per mm): zero means no matter can be
+/// sampled near `p`. Twin of `majorant_lookup` in `shaders/common/volume.wgsl`.
+#[inline]
+pub fn majorant_lookup(vol: &crate::prepared::PreparedVolume, p: Vec3) -> f32 {
+    vol.majorant.lookup(p)
+}

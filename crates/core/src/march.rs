@@ -10,12 +10,13 @@ use rayon::prelude::*;
 use crate::camera::Ray;
 use crate::gradient::{gradient_world, surfaceness};
 use crate::image::Image;
+use crate::majorant::majorant_lookup;
 use crate::phase::hg_phase;
 use crate::prepared::{PreparedScene, PreparedVolume};
 use crate::rng::pixel_jitter;
 use crate::shading::{facing_normal, phase_split, shade_response};
 use crate::transfer::{Material, classify};
-use crate::traversal::{extinction_at, ray_box, union_interval};
+use crate::traversal::{extinction_at, last_exit, union_interval};
 use crate::volume::inside_box;
 
 /// The paper's largest number of scatter samples per sample point.
@@ -139,7 +140,7 @@ pub struct VolumeSample {
 #[inline]
 pub fn sample_volume(vol: &PreparedVolume, x: Vec3, surface_gradient: f32) -> Option<VolumeSample> {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || vol.majorant.lookup(p) == 0.0 {
+    if !inside_box(vol.data.dims, p) || majorant_lookup(vol, p) == 0.0 {
         return None;
     }
     let material = classify(&vol.lut, vol.sample_s(p), vol.density);
@@ -161,15 +162,12 @@ pub fn sample_point(scene: &PreparedScene, method: Method, x: Vec3, to_eye: Vec3
     let st = &scene.settings;
     let mut sigma = 0.0;
     let mut source = Vec3::ZERO;
-    let mut light: Option<f32> = None;
+    let mut cached_light = None;
     for (i, vol) in scene.volumes.iter().enumerate() {
         let Some(vs) = sample_volume(vol, x, st.surface_gradient) else {
             continue;
         };
-        let t_light = *light.get_or_insert_with(|| match method {
-            Method::Phong => 1.0,
-            Method::L1 | Method::L2 => shadow_transmittance(scene, x, scene.light_dir),
-        });
+        let t_light = light_at(scene, method, x, &mut cached_light);
         let mut s = shade_sample(scene, &vs, to_eye, t_light);
         if method == Method::L2 && vs.material.scatter > 0.0 && t_light > 0.0 {
             let albedo = Vec3::from(vs.material.albedo);
@@ -180,6 +178,16 @@ pub fn sample_point(scene: &PreparedScene, method: Method, x: Vec3, to_eye: Vec3
         source += vs.material.sigma * s;
     }
     (sigma, source)
+}
+
+/// The light transmittance at `x` (1 for Phong), cast once per point: `cached` holds
+/// it after the first volume with matter asked.
+#[inline]
+pub fn light_at(scene: &PreparedScene, method: Method, x: Vec3, cached: &mut Option<f32>) -> f32 {
+    *cached.get_or_insert_with(|| match method {
+        Method::Phong => 1.0,
+        Method::L1 | Method::L2 => shadow_transmittance(scene, x, scene.light_dir),
+    })
 }
 
 /// The source radiance `S = a ⊙ (E·T_l·R + L_amb)` of one volume's sample, where `R` is
@@ -211,11 +219,7 @@ pub fn shadow_transmittance(scene: &PreparedScene, x: Vec3, to_light: Vec3) -> f
         origin: x,
         dir: to_light,
     };
-    let t_exit = scene
-        .volumes
-        .iter()
-        .filter_map(|v| ray_box(v, &ray))
-        .fold(0.0f32, |m, (_, t1)| m.max(t1));
+    let t_exit = last_exit(scene, &ray);
     if t_exit <= 0.0 {
         return 1.0;
     }
@@ -316,20 +320,35 @@ pub fn scatter_l2(scene: &PreparedScene, index: usize, x: Vec3, vs: &VolumeSampl
         match sample_volume(vol, xk, st.surface_gradient) {
             Some(sk) => {
                 let w = sp.falloff * (0.25 + sk.surfaceness);
-                let gk = sk.gradient.length();
-                let cos = if g_len > GRADIENT_EPS && gk > GRADIENT_EPS {
-                    (1.0 - g_hat.dot(sk.gradient / gk)).clamp(-1.0, 1.0)
-                } else {
-                    0.0
-                };
-                let atten = (-0.5 * (vs.material.sigma + sk.material.sigma) * r).exp();
-                sum += w * Vec3::from(sk.material.albedo) * atten * hg_phase(cos, st.hg_g);
+                sum += w * scatter_contribution(vs, g_hat, g_len > GRADIENT_EPS, &sk, r, st.hg_g);
                 weight += w;
             }
             None => weight += 0.25 * sp.falloff,
         }
     }
     sum / weight
+}
+
+/// `L_k` of scatter sample `sk` at distance `r` (mm) from sample `vs`, before its
+/// weight: albedo · two-point transmittance `exp(−½(σ + σ_k) r)` · HG at the paper's
+/// gradient angle `cos θ = 1 − ĝ·ĝ_k` (0 when either gradient vanishes).
+#[inline]
+pub fn scatter_contribution(
+    vs: &VolumeSample,
+    g_hat: Vec3,
+    has_g: bool,
+    sk: &VolumeSample,
+    r: f32,
+    g: f32,
+) -> Vec3 {
+    let gk = sk.gradient.length();
+    let cos = if has_g && gk > GRADIENT_EPS {
+        (1.0 - g_hat.dot(sk.gradient / gk)).clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
+    let atten = (-0.5 * (vs.material.sigma + sk.material.sigma) * r).exp();
+    Vec3::from(sk.material.albedo) * atten * hg_phase(cos, g)
 }
 
 #[cfg(test)]

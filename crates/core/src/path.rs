@@ -23,7 +23,7 @@ use crate::phase::hg_sample;
 use crate::prepared::PreparedScene;
 use crate::rng::Rng;
 use crate::shading::{facing_normal, phase_split, shade_response};
-use crate::traversal::{ray_box, union_interval, volume_extinction};
+use crate::traversal::{last_exit, union_interval, volume_extinction};
 
 /// Paths longer than this continue only by Russian roulette.
 pub const ROULETTE_DEPTH: u32 = 16;
@@ -300,11 +300,7 @@ fn free_flight(scene: &PreparedScene, ray: &Ray, rng: &mut Rng) -> Option<f32> {
 /// unbiased estimate; Russian roulette once it is small.
 fn ratio_tracking(scene: &PreparedScene, x: Vec3, dir: Vec3, rng: &mut Rng) -> f32 {
     let ray = Ray { origin: x, dir };
-    let t1 = scene
-        .volumes
-        .iter()
-        .filter_map(|v| ray_box(v, &ray))
-        .fold(0.0f32, |m, (_, t)| m.max(t));
+    let t1 = last_exit(scene, &ray);
     let seg = segment_length(scene);
     let mut tr = 1.0f32;
     let mut t = 0.0;

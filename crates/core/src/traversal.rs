@@ -7,6 +7,7 @@
 use glam::Vec3;
 
 use crate::camera::Ray;
+use crate::majorant::majorant_lookup;
 use crate::prepared::{PreparedScene, PreparedVolume};
 use crate::transfer::classify;
 use crate::volume::inside_box;
@@ -52,11 +53,22 @@ pub fn union_interval(scene: &PreparedScene, ray: &Ray) -> Option<(f32, f32)> {
         .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
 }
 
+/// The distance (mm) along `ray` to the last exit from any visible volume's box (0 when
+/// it meets none): where shadow and environment rays can stop.
+#[inline]
+pub fn last_exit(scene: &PreparedScene, ray: &Ray) -> f32 {
+    scene
+        .volumes
+        .iter()
+        .filter_map(|v| ray_box(v, ray))
+        .fold(0.0f32, |m, (_, t1)| m.max(t1))
+}
+
 /// Extinction of one volume at world point `x`, per mm (0 outside its box).
 #[inline]
 pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || vol.majorant.lookup(p) == 0.0 {
+    if !inside_box(vol.data.dims, p) || majorant_lookup(vol, p) == 0.0 {
         return 0.0;
     }
     classify(&vol.lut, vol.sample_s(p), vol.density).sigma

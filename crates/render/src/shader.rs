@@ -169,6 +169,49 @@ mod tests {
         }
     }
 
+    /// Kernel functions with no same-named function in lumivol-core, and their twin.
+    const GPU_ONLY: &[(&str, &str)] = &[
+        ("main", "march::render's per-pixel loop"),
+        ("march_pixel", "march::render's per-pixel body"),
+        ("camera_ray_dir", "camera::CameraFrame::ray"),
+        (
+            "fetch",
+            "volume::sample_trilinear (the texture unit filters)",
+        ),
+        ("ray_box_index", "traversal::ray_box (its index-space half)"),
+        ("accumulate", "the per-volume body of march::sample_point"),
+        ("encode_output", "image::Image::to_srgb8 for 8-bit targets"),
+    ];
+
+    /// Every WGSL function (slot suffix removed) has a same-named Rust twin in
+    /// lumivol-core, or is listed above with the twin it mirrors.
+    #[test]
+    fn every_kernel_function_has_a_cpu_twin() {
+        let core = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/src");
+        let mut rust = String::new();
+        for e in std::fs::read_dir(core).unwrap() {
+            rust += &std::fs::read_to_string(e.unwrap().path()).unwrap();
+        }
+        let src = compose(Method::L2, OutputFormat::Rgba8Unorm, 2);
+        let module = naga::front::wgsl::parse_str(&src).unwrap();
+        let mut missing = Vec::new();
+        let names = module.functions.iter().filter_map(|(_, f)| f.name.clone());
+        for name in names.chain(module.entry_points.iter().map(|e| e.name.clone())) {
+            let base = name
+                .trim_end_matches(|c: char| c.is_ascii_digit())
+                .trim_end_matches('_');
+            let twin =
+                rust.contains(&format!("fn {base}(")) || rust.contains(&format!("fn {base}<"));
+            if !twin && !GPU_ONLY.iter().any(|(n, _)| *n == base) {
+                missing.push(base.to_string());
+            }
+        }
+        assert!(
+            missing.is_empty(),
+            "WGSL functions without a Rust twin: {missing:?}"
+        );
+    }
+
     #[test]
     fn modules_are_pasted_once() {
         let src = compose(Method::L2, OutputFormat::Rgba32Float, 3);
