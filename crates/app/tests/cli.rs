@@ -126,8 +126,18 @@ fn bad_input_exits_1_with_a_message() {
     let out = d.join("x.png");
     let out = out.to_str().unwrap();
     assert_user_error(
-        &lumivol(&["render", "--demo", "pair", "--backend", "gpu", "--out", out]),
-        "--backend gpu",
+        &lumivol(&[
+            "render",
+            "--demo",
+            "pair",
+            "--backend",
+            "gpu",
+            "--method",
+            "path",
+            "--out",
+            out,
+        ]),
+        "CPU only",
     );
     assert_user_error(
         &lumivol(&["render", "--demo", "nope", "--out", out]),
@@ -158,4 +168,59 @@ fn bad_input_exits_1_with_a_message() {
     );
     assert!(!d.join("x.png").exists(), "nothing written on failure");
     assert!(lumivol(&["--help"]).status.success());
+}
+
+/// The GPU backend through the CLI (needs an adapter: lavapipe in CI).
+#[test]
+fn render_and_bench_on_the_gpu() {
+    let d = temp("gpu");
+    let out = d.join("g.exr");
+    let o = lumivol(&[
+        "render",
+        "--demo",
+        "pair",
+        "--method",
+        "l1",
+        "--backend",
+        "gpu",
+        "--size",
+        "48x32",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(stdout_json(&o)[0]["backend"], "gpu");
+    let o = lumivol(&[
+        "bench",
+        "--demo",
+        "pair",
+        "--methods",
+        "phong,l2",
+        "--size",
+        "32x24",
+        "--frames",
+        "2",
+        "--warmup",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines = stdout_json(&o);
+    assert_eq!(lines.len(), 2);
+    for (j, m) in lines.iter().zip(["phong", "l2"]) {
+        assert_eq!(j["method"], m);
+        for k in [
+            "backend",
+            "adapter",
+            "size",
+            "volumes",
+            "frames",
+            "ms_median",
+            "ms_min",
+            "ms_max",
+            "timing",
+        ] {
+            assert!(!j[k].is_null(), "{k} in {j}");
+        }
+        assert!(j["ms_min"].as_f64().unwrap() <= j["ms_median"].as_f64().unwrap());
+    }
 }
