@@ -1,0 +1,170 @@
+//! The paper's Table 1 on this machine's GPU: two registered volumes, four
+//! transfer-function pairs, frame times of Phong, L1 and L2.
+//!
+//! - T1: both opaque; T2: one opaque, one translucent; T3: both half opaque, half
+//!   scattering (β = 0.5); T4: both translucent.
+//! - Scenes: a synthetic 256³ pair (Marschner–Lobb and a noisy shell, u8, different
+//!   affines, one axis flipped) and the MNI152 T1 + FA map pair (the `mni` demo).
+//! - Sizes: 256×192 by default; `LUMIVOL_BENCH_FULL=1` adds the paper's 1024×768.
+//!
+//! Prints a markdown table (median GPU time of `LUMIVOL_BENCH_FRAMES`, default 3,
+//! after one warm-up frame) and writes it to `target/bench-table1.md`.
+//!
+//!     WGPU_BACKEND=vulkan cargo bench --bench table1
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+use lumivol_core::demo::{demo_scene, marschner_lobb};
+use lumivol_core::transfer::{ControlPoint, TransferFunction};
+use lumivol_core::volume::{VolumeData, Voxels};
+use lumivol_core::{Method, Scene, SceneVolume};
+use lumivol_render::{GpuContext, Renderer, TimeSource};
+
+/// A TF over `s`: zero below 0.3, `opacity` and scatter fraction `beta` above 0.36.
+fn tf(color: [f32; 3], opacity: f32, beta: f32) -> TransferFunction {
+    let p = |s, o| ControlPoint {
+        s,
+        color,
+        opacity: o,
+        scatter: beta,
+    };
+    TransferFunction::new(
+        vec![p(0.0, 0.0), p(0.3, 0.0), p(0.36, opacity), p(1.0, opacity)],
+        1.0,
+    )
+    .unwrap()
+}
+
+/// The four pairs: (label, TF of the first volume, TF of the second).
+fn tf_pairs() -> Vec<(&'static str, TransferFunction, TransferFunction)> {
+    let (warm, cool) = ([0.95, 0.8, 0.65], [0.6, 0.75, 0.95]);
+    let opaque = |c| tf(c, 1.0, 0.0);
+    let half = |c| tf(c, 0.5, 0.5);
+    let translucent = |c| tf(c, 0.05, 1.0);
+    vec![
+        ("T1 both opaque", opaque(warm), opaque(cool)),
+        ("T2 opaque + translucent", opaque(warm), translucent(cool)),
+        ("T3 both half scattering", half(warm), half(cool)),
+        ("T4 both translucent", translucent(warm), translucent(cool)),
+    ]
+}
+
+/// `n³` u8 voxels of `f` on `[−1,1]³` placed by `affine` (index → world mm).
+fn synthetic(name: &str, n: u32, affine: Mat4, f: impl Fn(Vec3) -> f32) -> Arc<VolumeData> {
+    let c = (n as f32 - 1.0) / 2.0;
+    let mut v = Vec::with_capacity((n * n * n) as usize);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let p = (Vec3::new(i as f32, j as f32, k as f32) - c) / c;
+                v.push((f(p).clamp(0.0, 1.0) * 255.0) as u8);
+            }
+        }
+    }
+    let centred = affine * Mat4::from_translation(Vec3::splat(-c));
+    Arc::new(VolumeData::new(name, [n; 3], Voxels::U8(v), centred).unwrap())
+}
+
+fn synthetic_pair() -> Vec<Arc<VolumeData>> {
+    let a = synthetic(
+        "ml-256",
+        256,
+        Mat4::from_scale(Vec3::splat(0.8)),
+        marschner_lobb,
+    );
+    let shell = |p: Vec3| {
+        let ripple = 0.08 * (9.0 * p.x).sin() * (7.0 * p.y).cos() * (8.0 * p.z).sin();
+        (1.0 - ((p.length() - 0.7 + ripple) / 0.12).powi(2)).max(0.0)
+    };
+    let place = Mat4::from_translation(Vec3::new(30.0, 15.0, 10.0))
+        * Mat4::from_rotation_z(0.4)
+        * Mat4::from_scale(Vec3::new(-0.7, 0.75, 0.7));
+    vec![a, synthetic("shell-256", 256, place, shell)]
+}
+
+fn scene_with(
+    volumes: &[Arc<VolumeData>],
+    tfs: [&TransferFunction; 2],
+    windows: [[f32; 2]; 2],
+) -> Scene {
+    let vols = (0..2)
+        .map(|i| {
+            let mut v = SceneVolume::new(volumes[i].clone(), tfs[i].clone());
+            v.window = windows[i];
+            v
+        })
+        .collect();
+    Scene::with_auto_camera(vols)
+}
+
+fn main() {
+    let full = std::env::var("LUMIVOL_BENCH_FULL").is_ok_and(|v| v == "1");
+    let frames: u32 = std::env::var("LUMIVOL_BENCH_FRAMES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    let ctx = GpuContext::new().unwrap_or_else(|e| panic!("{e}"));
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let mni = demo_scene("mni").unwrap();
+    let mni_vols: Vec<_> = mni.volumes.iter().map(|v| v.data.clone()).collect();
+    let scenes = [
+        (
+            "synthetic 256³ pair",
+            synthetic_pair(),
+            [[0.0, 255.0], [0.0, 255.0]],
+        ),
+        ("MNI T1 + FA", mni_vols, [[0.0, 110.0], [0.0, 1.0]]),
+    ];
+    let sizes: &[(u32, u32)] = if full {
+        &[(256, 192), (1024, 768)]
+    } else {
+        &[(256, 192)]
+    };
+    let mut table = String::new();
+    writeln!(
+        table,
+        "Adapter: {}. Median of {frames} frames after 1 warm-up.\n",
+        ctx.adapter_name()
+    )
+    .unwrap();
+    writeln!(table, "| scene | TF pair | size | Phong ms | L1 ms | L2 ms | Phong fps | L1 fps | L2 fps | L1/Phong | L2/Phong |").unwrap();
+    writeln!(table, "|---|---|---|---|---|---|---|---|---|---|---|").unwrap();
+    let mut source = TimeSource::Wall;
+    for (name, vols, windows) in &scenes {
+        for (label, a, b) in tf_pairs() {
+            renderer
+                .set_scene(&scene_with(vols, [&a, &b], *windows))
+                .unwrap();
+            for &(w, h) in sizes {
+                let mut ms = Vec::new();
+                for m in Method::ALL {
+                    let (t, s) = renderer.time_frames(m, w, h, 1, frames).unwrap();
+                    source = s;
+                    let mut t = t;
+                    t.sort_by(f64::total_cmp);
+                    ms.push(t[t.len() / 2]);
+                }
+                let row = format!(
+                    "| {name} | {label} | {w}×{h} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} |",
+                    ms[0],
+                    ms[1],
+                    ms[2],
+                    1e3 / ms[0],
+                    1e3 / ms[1],
+                    1e3 / ms[2],
+                    ms[1] / ms[0],
+                    ms[2] / ms[0]
+                );
+                println!("{row}");
+                writeln!(table, "{row}").unwrap();
+            }
+        }
+    }
+    writeln!(table, "\nTiming: {source:?}.").unwrap();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("bench-table1.md"), &table).unwrap();
+    println!("\n{table}");
+}
