@@ -38,7 +38,8 @@ struct Scene {
     surface_gradient: f32,
     specular: f32,
     shininess: f32,
-    _pad: u32,
+    // 1: jump over samples where no volume can hold matter (the image is the same).
+    empty_space_skipping: u32,
     // xyz: offset in units of the scatter radius; w: distance falloff.
     pattern: array<vec4f, 15>,
 }

@@ -2,7 +2,7 @@
 // parts that do not read a particular volume. Twin: lumivol_core::march (and
 // march::shadow_transmittance). The kernel file defines `const METHOD: u32`; the
 // loops over volumes (union_interval, last_exit, extinction_at, sample_point) are
-// generated per volume count by the composer.
+// generated per volume count by the composer, as is empty_skip.
 
 fn shade_sample(vs: VolumeSample, to_eye: vec3f, t_light: f32) -> vec3f {
     let n = facing_normal(vs.gradient, to_eye);
@@ -36,10 +36,19 @@ fn shadow_transmittance(x: vec3f, to_light: vec3f) -> f32 {
     let dt = t_exit / f32(n);
     let tau_max = -log(max(scene.early_termination, 1e-30));
     var tau = 0.0;
-    for (var i = 0u; i < n; i++) {
-        tau += extinction_at(x + (f32(i) + 0.5) * dt * to_light) * dt;
+    var i = 0u;
+    while i < n {
+        let s = (f32(i) + 0.5) * dt;
+        let xi = x + s * to_light;
+        let sigma = extinction_at(xi);
+        tau += sigma * dt;
         if tau > tau_max {
             return 0.0;
+        }
+        if sigma == 0.0 && scene.empty_space_skipping != 0u {
+            i = next_sample(i, 0.0, s + empty_skip(xi, to_light), t_exit, 0.5, dt);
+        } else {
+            i += 1u;
         }
     }
     return exp(-tau);
@@ -85,9 +94,15 @@ fn march_ray(origin: vec3f, dir: vec3f, jitter: f32) -> vec4f {
         if t > span.y || acc.transmittance < scene.early_termination {
             break;
         }
-        k += 1u;
-        let ps = sample_point(origin + t * dir, to_eye);
+        let x = origin + t * dir;
+        let ps = sample_point(x, to_eye);
         composite(&acc, ps.sigma, ps.source, step);
+        // Only an empty sample asks how far the emptiness reaches.
+        if ps.sigma == 0.0 && scene.empty_space_skipping != 0u {
+            k = next_sample(k, span.x, t + empty_skip(x, dir), span.y, jitter, step);
+        } else {
+            k += 1u;
+        }
     }
     return vec4f(acc.radiance, 1.0 - acc.transmittance);
 }

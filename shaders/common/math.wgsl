@@ -1,6 +1,6 @@
 // Hashing and small geometric helpers. Twins: lumivol_core::rng::{pcg_hash,
 // unit_float, pixel_jitter}, march::orthonormal_basis, volume::inside_box,
-// gradient::surfaceness, image::linear_to_srgb.
+// gradient::surfaceness, traversal::{brick_exit, next_sample}, image::linear_to_srgb.
 
 fn pcg_hash(v: u32) -> u32 {
     let state = v * 747796405u + 2891336453u;
@@ -64,6 +64,30 @@ fn ray_box_index(m: mat4x4f, dims: vec3f, origin: vec3f, dir: vec3f) -> vec2f {
         return vec2f(t0, t1);
     }
     return vec2f(1.0, 0.0);
+}
+
+// Distance (world mm) from index point p to the faces of its majorant brick, clipped
+// to the box, along index-space direction d. Twin: lumivol_core::traversal::brick_exit.
+fn brick_exit(dims: vec3f, bricks: vec3u, p: vec3f, d: vec3f) -> f32 {
+    var t = BIG;
+    for (var a = 0u; a < 3u; a++) {
+        let b = f32(clamp(i32(floor(p[a] / BRICK)), 0, i32(bricks[a]) - 1));
+        let lo = select(b * BRICK, -0.5, b == 0.0);
+        let hi = min((b + 1.0) * BRICK, dims[a] - 0.5);
+        if d[a] > 1e-12 {
+            t = min(t, (hi - p[a]) / d[a]);
+        } else if d[a] < -1e-12 {
+            t = min(t, (lo - p[a]) / d[a]);
+        }
+    }
+    return max(t, 0.0);
+}
+
+// The first sample index of the grid start + (k + jitter)·step at or beyond t_target
+// (clamped to t_max + step), and at least k + 1. Twin: traversal::next_sample.
+fn next_sample(k: u32, start: f32, t_target: f32, t_max: f32, jitter: f32, step: f32) -> u32 {
+    let t = min(t_target, t_max + step);
+    return max(u32(max(ceil((t - start) / step - jitter), 0.0)), k + 1u);
 }
 
 fn linear_to_srgb(v: f32) -> f32 {

@@ -8,7 +8,8 @@
 // Each function is the twin of the same-named function in lumivol_core (without the
 // `_SLOT` suffix): prepared::{to_index, sample_s}, transfer::classify,
 // majorant::MajorantGrid::lookup, gradient::{gradient_index, gradient_world},
-// traversal::{ray_box, volume_extinction}, march::{sample_volume, scatter_l2} and the
+// traversal::{ray_box, empty_distance, volume_extinction}, march::{sample_volume,
+// scatter_l2} and the
 // per-volume body of march::sample_point.
 
 // Trilinear, clamped to the edge; texel centres at integer index coordinates.
@@ -54,6 +55,19 @@ fn gradient_world_SLOT(p: vec3f) -> vec3f {
 
 fn ray_box_SLOT(origin: vec3f, dir: vec3f) -> vec2f {
     return ray_box_index(volumes[SLOT].index_from_world, volumes[SLOT].dims, origin, dir);
+}
+
+fn empty_distance_SLOT(x: vec3f, dir: vec3f) -> f32 {
+    let p = to_index_SLOT(x);
+    if !inside_box(volumes[SLOT].dims, p) {
+        let i = ray_box_SLOT(x, dir);
+        return select(BIG, i.x, i.x < i.y);
+    }
+    if majorant_lookup_SLOT(p) > 0.0 {
+        return 0.0;
+    }
+    let d = (volumes[SLOT].index_from_world * vec4f(dir, 0.0)).xyz;
+    return brick_exit(volumes[SLOT].dims, volumes[SLOT].bricks, p, d);
 }
 
 fn volume_extinction_SLOT(x: vec3f) -> f32 {

@@ -34,6 +34,9 @@ pub struct BenchArgs {
     /// Primary step in mm (overrides settings.step_mm).
     #[arg(long)]
     step_mm: Option<f32>,
+    /// Turn empty-space skipping off (same image; to measure what it saves).
+    #[arg(long)]
+    no_empty_skip: bool,
 }
 
 /// Median, minimum and maximum of `ms`.
@@ -66,6 +69,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if let Some(s) = args.step_mm {
         scene.settings.step_mm = s;
         scene.settings.validate()?;
+    }
+    if args.no_empty_skip {
+        scene.settings.empty_space_skipping = false;
     }
     let (w, h) = args.size;
     let volumes = scene.volumes.iter().filter(|v| v.visible).count();
@@ -121,6 +127,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 "ms_min": round(min),
                 "ms_max": round(max),
                 "timing": source,
+                "empty_space_skipping": scene.settings.empty_space_skipping,
             })
         );
     }

@@ -16,7 +16,7 @@ use crate::prepared::{PreparedScene, PreparedVolume};
 use crate::rng::pixel_jitter;
 use crate::shading::{facing_normal, phase_split, shade_response};
 use crate::transfer::{Material, classify};
-use crate::traversal::{extinction_at, last_exit, union_interval};
+use crate::traversal::{empty_skip, extinction_at, last_exit, next_sample, union_interval};
 use crate::volume::inside_box;
 
 /// The paper's largest number of scatter samples per sample point.
@@ -82,7 +82,9 @@ pub fn render(
 
 /// One primary ray: radiance rgb and alpha = 1 − transmittance. Samples sit at
 /// `t_enter + (k + jitter)·Δ` for `k = 0, 1, …` inside the union of the volumes'
-/// intervals; `jitter ∈ [0,1)` is the pixel's offset against wood-grain banding.
+/// intervals; `jitter ∈ [0,1)` is the pixel's offset against wood-grain banding. Samples
+/// where no volume can hold matter are jumped over along the same grid (see
+/// [`empty_skip`]), which leaves the image unchanged.
 pub fn march_ray(scene: &PreparedScene, method: Method, ray: &Ray, jitter: f32) -> [f32; 4] {
     let Some((t0, t1)) = union_interval(scene, ray) else {
         return [0.0; 4];
@@ -97,10 +99,15 @@ pub fn march_ray(scene: &PreparedScene, method: Method, ray: &Ray, jitter: f32) 
         if t > t1 || transmittance < scene.settings.early_termination {
             break;
         }
-        k += 1;
         let x = ray.origin + t * ray.dir;
         let (sigma, source) = sample_point(scene, method, x, to_eye);
         composite(&mut radiance, &mut transmittance, sigma, source, step);
+        // Only an empty sample asks how far the emptiness reaches, so samples with
+        // matter pay nothing for the skipping.
+        k = match sigma == 0.0 && scene.settings.empty_space_skipping {
+            true => next_sample(k, t0, t + empty_skip(scene, x, ray.dir), t1, jitter, step),
+            false => k + 1,
+        };
     }
     [radiance.x, radiance.y, radiance.z, 1.0 - transmittance]
 }
@@ -212,8 +219,9 @@ pub fn shade_sample(scene: &PreparedScene, vs: &VolumeSample, to_eye: Vec3, t_li
 
 /// Transmittance from world point `x` towards the light (unit `to_light`) through all
 /// volumes, to the last box exit: `n = ⌈t_exit/Δₛ⌉` equal steps of `t_exit/n ≤ Δₛ`,
-/// extinction sampled at each step's midpoint. Stops once it falls below the
-/// early-termination threshold (and returns 0 then).
+/// extinction sampled at each step's midpoint; steps in empty space are jumped (see
+/// [`empty_skip`]). Stops once it falls below the early-termination threshold (and
+/// returns 0 then).
 pub fn shadow_transmittance(scene: &PreparedScene, x: Vec3, to_light: Vec3) -> f32 {
     let ray = Ray {
         origin: x,
@@ -227,11 +235,19 @@ pub fn shadow_transmittance(scene: &PreparedScene, x: Vec3, to_light: Vec3) -> f
     let dt = t_exit / n as f32;
     let tau_max = -scene.settings.early_termination.max(1e-30).ln();
     let mut tau = 0.0;
-    for i in 0..n {
-        tau += extinction_at(scene, x + (i as f32 + 0.5) * dt * to_light) * dt;
+    let mut i = 0;
+    while i < n {
+        let s = (i as f32 + 0.5) * dt;
+        let xi = x + s * to_light;
+        let sigma = extinction_at(scene, xi);
+        tau += sigma * dt;
         if tau > tau_max {
             return 0.0;
         }
+        i = match sigma == 0.0 && scene.settings.empty_space_skipping {
+            true => next_sample(i, 0.0, s + empty_skip(scene, xi, to_light), t_exit, 0.5, dt),
+            false => i + 1,
+        };
     }
     (-tau).exp()
 }

@@ -27,6 +27,9 @@ pub struct RenderSettings {
     pub specular: f32,
     /// Blinn–Phong exponent.
     pub shininess: f32,
+    /// Jump over samples (primary and shadow) where every volume's majorant brick is
+    /// zero. The image is the same either way; off only to measure what it saves.
+    pub empty_space_skipping: bool,
 }
 
 impl Default for RenderSettings {
@@ -42,6 +45,7 @@ impl Default for RenderSettings {
             surface_gradient: 0.1,
             specular: 0.2,
             shininess: 20.0,
+            empty_space_skipping: true,
         }
     }
 }

@@ -7,7 +7,7 @@
 use glam::Vec3;
 
 use crate::camera::Ray;
-use crate::majorant::majorant_lookup;
+use crate::majorant::{BRICK, majorant_lookup};
 use crate::prepared::{PreparedScene, PreparedVolume};
 use crate::transfer::classify;
 use crate::volume::inside_box;
@@ -78,4 +78,70 @@ pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
 #[inline]
 pub fn extinction_at(scene: &PreparedScene, x: Vec3) -> f32 {
     scene.volumes.iter().map(|v| volume_extinction(v, x)).sum()
+}
+
+/// How far (mm) along unit `dir` from world point `x` volume `vol` certainly holds no
+/// matter: 0 where its majorant brick is non-zero; inside the box, the distance to leave
+/// the current (empty) brick; outside, the distance to enter the box (infinite when the
+/// ray never does). A zero brick's dilated bound covers its neighbours too, so a step
+/// that lands just past the brick's face is still in empty space.
+#[inline]
+pub fn empty_distance(vol: &PreparedVolume, x: Vec3, dir: Vec3) -> f32 {
+    let p = vol.to_index(x);
+    if !inside_box(vol.data.dims, p) {
+        return match ray_box(vol, &Ray { origin: x, dir }) {
+            Some((t0, _)) => t0,
+            None => f32::INFINITY,
+        };
+    }
+    if majorant_lookup(vol, p) > 0.0 {
+        return 0.0;
+    }
+    brick_exit(
+        vol.data.dims,
+        vol.majorant.bricks,
+        p,
+        vol.index_from_world.transform_vector3(dir),
+    )
+}
+
+/// The distance (world mm) from index point `p` to the faces of its majorant brick,
+/// clipped to the box, along index-space direction `d` (voxels per mm).
+#[inline]
+pub fn brick_exit(dims: [u32; 3], bricks: [u32; 3], p: Vec3, d: Vec3) -> f32 {
+    let mut t = f32::INFINITY;
+    for a in 0..3 {
+        let b = ((p[a] / BRICK as f32).floor() as i32).clamp(0, bricks[a] as i32 - 1) as f32;
+        let lo = if b == 0.0 { -0.5 } else { b * BRICK as f32 };
+        let hi = ((b + 1.0) * BRICK as f32).min(dims[a] as f32 - 0.5);
+        if d[a] > 1e-12 {
+            t = t.min((hi - p[a]) / d[a]);
+        } else if d[a] < -1e-12 {
+            t = t.min((lo - p[a]) / d[a]);
+        }
+    }
+    t.max(0.0)
+}
+
+/// How far (mm) along `dir` from `x` no visible volume holds matter (0 where any
+/// does): the step that empty-space skipping may jump without changing the image.
+#[inline]
+pub fn empty_skip(scene: &PreparedScene, x: Vec3, dir: Vec3) -> f32 {
+    let mut skip = f32::INFINITY;
+    for v in &scene.volumes {
+        skip = skip.min(empty_distance(v, x, dir));
+        if skip == 0.0 {
+            return 0.0;
+        }
+    }
+    skip
+}
+
+/// The index of the first sample of the grid `start + (k + jitter)·step` at or beyond
+/// `t_target` (clamped to `t_max + step` so it stays finite), and at least `k + 1`,
+/// where `k` is the sample just taken.
+#[inline]
+pub fn next_sample(k: u32, start: f32, t_target: f32, t_max: f32, jitter: f32, step: f32) -> u32 {
+    let t = t_target.min(t_max + step);
+    (((t - start) / step - jitter).ceil().max(0.0) as u32).max(k + 1)
 }

@@ -225,3 +225,19 @@ fn renders_are_deterministic_and_ordered_by_cost_of_light() {
     );
     assert_eq!(pt.mean, pt2.mean);
 }
+
+/// Jumping over empty space changes the time, not the image: every jumped sample had
+/// zero extinction. (Equal up to f32 rounding of the sample positions.)
+#[test]
+fn empty_space_skipping_leaves_the_image_unchanged() {
+    for scene in [demo_scene("pair").unwrap()] {
+        let mut off = scene.clone();
+        off.settings.empty_space_skipping = false;
+        for m in Method::ALL {
+            let a = cpu(&scene, m, 64, 48);
+            let b = cpu(&off, m, 64, 48);
+            let c = compare(&a, &b, true).unwrap();
+            assert!(c.max_abs < 1e-4, "{m:?}: {c:?}");
+        }
+    }
+}

@@ -34,7 +34,8 @@ pub struct SceneUniform {
     pub surface_gradient: f32,
     pub specular: f32,
     pub shininess: f32,
-    pub _pad: u32,
+    /// 1 to jump over samples where no volume can hold matter.
+    pub empty_space_skipping: u32,
     /// Offset (units of the scatter radius) and falloff of each pattern point.
     pub pattern: [[f32; 4]; 15],
 }
@@ -97,7 +98,7 @@ impl SceneUniform {
             surface_gradient: s.surface_gradient,
             specular: s.specular,
             shininess: s.shininess,
-            _pad: 0,
+            empty_space_skipping: s.empty_space_skipping as u32,
             pattern,
         }
     }

@@ -4,7 +4,8 @@
 //!
 //! Two imports are special. `volume` is a per-slot template: it is pasted once per
 //! visible volume with `SLOT` replaced by the slot number. `loops` is generated: the
-//! loops over volumes (`union_interval`, `last_exit`, `extinction_at`, `sample_point`)
+//! loops over volumes (`union_interval`, `last_exit`, `extinction_at`, `sample_point`,
+//! `empty_skip`)
 //! unrolled into calls of the per-slot functions. So a pipeline is built per method,
 //! output format and volume count (on first use; a few ms each), and no kernel ever
 //! picks a texture with a runtime index.
@@ -82,7 +83,8 @@ fn loops(volumes: usize) -> String {
          fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {{\n    var r = vec2f(BIG, -BIG);\n    var i: vec2f;\n{}    return r;\n}}\n\n\
          fn last_exit(origin: vec3f, dir: vec3f) -> f32 {{\n    var t = 0.0;\n    var i: vec2f;\n{}    return t;\n}}\n\n\
          fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n\
-         fn sample_point(x: vec3f, to_eye: vec3f) -> PointSample {{\n    var ps = PointSample(0.0, vec3f(0.0), -1.0);\n{}    return ps;\n}}\n",
+         fn sample_point(x: vec3f, to_eye: vec3f) -> PointSample {{\n    var ps = PointSample(0.0, vec3f(0.0), -1.0);\n{}    return ps;\n}}\n\n\
+         fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n",
         each(&|k| format!(
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ r = vec2f(min(r.x, i.x), max(r.y, i.y)); }}\n"
         )),
@@ -91,6 +93,9 @@ fn loops(volumes: usize) -> String {
         )),
         each(&|k| format!("    sigma += volume_extinction_{k}(x);\n")),
         each(&|k| format!("    accumulate_{k}(x, to_eye, &ps);\n")),
+        each(&|k| format!(
+            "    skip = min(skip, empty_distance_{k}(x, dir));\n    if skip == 0.0 {{ return 0.0; }}\n"
+        )),
     )
 }
 
