@@ -95,8 +95,7 @@ fn sample_volume_SLOT(x: vec3f) -> VolumeSample {
     return vs;
 }
 
-fn scatter_l2_SLOT(x: vec3f, vs: VolumeSample) -> vec3f {
-    let n = scatter_count(scene.max_scatter_samples, vs.surfaceness);
+fn scatter_l2_SLOT(x: vec3f, vs: VolumeSample, n: u32) -> vec3f {
     if n == 0u {
         return vec3f(0.0);
     }
@@ -130,8 +129,12 @@ fn accumulate_SLOT(x: vec3f, to_eye: vec3f, ps: ptr<function, PointSample>) {
     }
     let t_light = light_at(x, ps);
     var s = shade_sample(vs, to_eye, t_light);
-    if METHOD == METHOD_L2 && vs.material.scatter > 0.0 && t_light > 0.0 {
-        s += vs.material.albedo * vs.material.scatter * scene.irradiance * t_light * scatter_l2_SLOT(x, vs);
+    if METHOD == METHOD_L2 {
+        // The sample count folds in the β = 0 and unlit cases, so that no lane enters the
+        // scatter loop without work (llvmpipe runs a masked-off branch's loop otherwise).
+        let lit = vs.material.scatter > 0.0 && t_light > 0.0;
+        let n = select(0u, scatter_count(scene.max_scatter_samples, vs.surfaceness), lit);
+        s += vs.material.albedo * vs.material.scatter * scene.irradiance * t_light * scatter_l2_SLOT(x, vs, n);
     }
     (*ps).sigma += vs.material.sigma;
     (*ps).source += vs.material.sigma * s;

@@ -176,10 +176,19 @@ pub fn sample_point(scene: &PreparedScene, method: Method, x: Vec3, to_eye: Vec3
         };
         let t_light = light_at(scene, method, x, &mut cached_light);
         let mut s = shade_sample(scene, &vs, to_eye, t_light);
-        if method == Method::L2 && vs.material.scatter > 0.0 && t_light > 0.0 {
-            let albedo = Vec3::from(vs.material.albedo);
-            let extra = scatter_l2(scene, i, x, &vs);
-            s += albedo * vs.material.scatter * scene.irradiance * t_light * extra;
+        if method == Method::L2 {
+            let lit = vs.material.scatter > 0.0 && t_light > 0.0;
+            let n = if lit {
+                scatter_count(st.max_scatter_samples, vs.surfaceness)
+            } else {
+                0
+            };
+            let extra = scatter_l2(scene, i, x, &vs, n);
+            s += Vec3::from(vs.material.albedo)
+                * vs.material.scatter
+                * scene.irradiance
+                * t_light
+                * extra;
         }
         sigma += vs.material.sigma;
         source += vs.material.sigma * s;
@@ -303,14 +312,14 @@ pub fn scatter_count(max_samples: u32, surfaceness: f32) -> u32 {
 }
 
 /// The paper's gradient-guided scatter estimate for volume `index` at world point `x`
-/// (rgb, per unit irradiance reaching `x`): up to 15 points of the fixed pattern placed
+/// (rgb, per unit irradiance reaching `x`) from `n` scatter samples ([`scatter_count`],
+/// or 0 where β = 0 or no light arrives): the first `n` points of the fixed pattern placed
 /// in the hemisphere towards `−∇s` within `scatter_radius_mm`; each contributes
 /// `a_k · exp(−½(σ + σ_k) r_k) · p_HG(cos θ_k)` with `cos θ_k = 1 − ĝ·ĝ_k` (zero when the
 /// gradients agree, the paper's literal reading), weighted by `w_k = falloff_k (¼ + m_k)`
 /// and normalised by `Σ w_k`, so the estimate never exceeds the largest phase value.
-pub fn scatter_l2(scene: &PreparedScene, index: usize, x: Vec3, vs: &VolumeSample) -> Vec3 {
+pub fn scatter_l2(scene: &PreparedScene, index: usize, x: Vec3, vs: &VolumeSample, n: u32) -> Vec3 {
     let st = &scene.settings;
-    let n = scatter_count(st.max_scatter_samples, vs.surfaceness);
     if n == 0 {
         return Vec3::ZERO;
     }
