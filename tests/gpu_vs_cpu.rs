@@ -94,3 +94,47 @@ fn gpu_equals_cpu_for_every_method() {
         failures.join("\n")
     );
 }
+
+/// Refusals that name the limit: a volume over max_texture_dimension_3d (checked before
+/// any upload) and more volumes than there are slots. The renderer keeps its scene.
+#[test]
+fn over_the_limits_is_a_clear_error() {
+    use lumivol_core::volume::{VolumeData, Voxels};
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let pair = demo_scene("pair").unwrap();
+    renderer.set_scene(&pair).unwrap();
+    let before = renderer.render_image(Method::Phong, 16, 8).unwrap();
+    let limit = ctx.device.limits().max_texture_dimension_3d;
+    let n = limit + 1;
+    let long = VolumeData::new(
+        "long",
+        [n, 1, 1],
+        Voxels::U8(vec![1; n as usize]),
+        Mat4::IDENTITY,
+    )
+    .unwrap();
+    // The first volumes are already uploaded; the last is refused.
+    let mut big = pair.clone();
+    big.volumes.push(SceneVolume::new(
+        Arc::new(long),
+        TransferFunction::preset("opaque").unwrap(),
+    ));
+    let e = renderer.set_scene(&big).unwrap_err().to_string();
+    assert!(
+        e.contains("max_texture_dimension_3d") && e.contains(&limit.to_string()),
+        "{e}"
+    );
+
+    let ml = Arc::new(marschner_lobb_volume(8, 1.0));
+    let nine = (0..9)
+        .map(|_| SceneVolume::new(ml.clone(), TransferFunction::preset("opaque").unwrap()))
+        .collect();
+    let e = renderer
+        .set_scene(&Scene::with_auto_camera(nine))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at most 8"), "{e}");
+    // The previous scene is untouched.
+    assert_eq!(renderer.render_image(Method::Phong, 16, 8).unwrap(), before);
+}

@@ -93,14 +93,12 @@ impl Renderer {
                 max: MAX_VOLUMES,
             });
         }
+        // Build the new set aside, so that a refused volume leaves the current scene whole.
         let mut textures = Vec::with_capacity(visible.len());
         for data in &visible {
-            let cached = self
-                .textures
-                .iter()
-                .position(|t| Arc::ptr_eq(&t.source, data));
+            let cached = self.textures.iter().find(|t| Arc::ptr_eq(&t.source, data));
             textures.push(match cached {
-                Some(i) => self.textures.swap_remove(i),
+                Some(t) => t.clone(),
                 None => upload(&self.device, &self.queue, data)?,
             });
         }

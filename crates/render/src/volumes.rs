@@ -20,6 +20,7 @@ use crate::error::RenderError;
 use crate::gpu_types::TexelMap;
 
 /// A volume's texture on the GPU (the view keeps the texture alive), kept while the scene shows the same voxels.
+#[derive(Clone)]
 pub struct VolumeTexture {
     /// The voxels it was made from (compared by pointer to skip re-uploads).
     pub source: Arc<VolumeData>,
