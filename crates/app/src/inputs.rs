@@ -11,7 +11,7 @@ use lumivol_core::scene_file::load_scene;
 use lumivol_core::{Scene, SceneVolume};
 
 /// The scene arguments shared by `render` (and later `bench` and `view`).
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Default)]
 pub struct SceneArgs {
     /// A scene file (.json), or volume files (.nii, .nii.gz, .raw with a sidecar).
     pub inputs: Vec<PathBuf>,
@@ -39,7 +39,9 @@ impl SceneArgs {
                     if is_scene_file(f) {
                         bail!("{}: a scene file must be the only input", f.display());
                     }
-                    vols.push(SceneVolume::new_auto(Arc::new(load_volume(f)?)));
+                    let mut v = SceneVolume::new_auto(Arc::new(load_volume(f)?));
+                    v.source = Some(f.clone());
+                    vols.push(v);
                 }
                 let scene = Scene::with_auto_camera(vols);
                 scene.validate()?;

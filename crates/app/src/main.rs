@@ -1,11 +1,12 @@
-//! `lumivol`: render volumes headlessly on the CPU reference or the GPU, time methods,
-//! inspect volume files and compare images.
+//! `lumivol`: the viewer, and headless rendering on the CPU reference or the GPU,
+//! benchmarks, volume inspection and image comparison.
 
 mod bench_cmd;
 mod compare_cmd;
 mod info_cmd;
 mod inputs;
 mod render_cmd;
+mod view;
 
 use std::process::ExitCode;
 
@@ -16,12 +17,15 @@ use clap::{Parser, Subcommand};
 #[derive(Parser)]
 #[command(name = "lumivol", version, about)]
 struct Cli {
+    /// Without a subcommand, the viewer opens on the built-in `pair` scene.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the viewer: a scene file, a built-in demo or volume files (default: demo pair).
+    View(view::ViewArgs),
     /// Render a scene file, a built-in demo or volume files to PNG (sRGB) or EXR (linear).
     Render(render_cmd::RenderArgs),
     /// Print one JSON object per volume file: dims, datatype, spacing, range, affine, bounds.
@@ -46,10 +50,12 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Render(a) => render_cmd::run(a),
-        Command::Info(a) => info_cmd::run(a),
-        Command::Compare(a) => compare_cmd::run(a),
-        Command::Bench(a) => bench_cmd::run(a),
+        None => view::run(view::ViewArgs::default()),
+        Some(Command::View(a)) => view::run(a),
+        Some(Command::Render(a)) => render_cmd::run(a),
+        Some(Command::Info(a)) => info_cmd::run(a),
+        Some(Command::Compare(a)) => compare_cmd::run(a),
+        Some(Command::Bench(a)) => bench_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -28,6 +28,8 @@ pub struct SceneVolume {
     pub density_scale: f32,
     /// Hidden volumes are not rendered and take no memory on the GPU.
     pub visible: bool,
+    /// The file it was loaded from, if any (a scene can only be saved with one).
+    pub source: Option<std::path::PathBuf>,
 }
 
 /// How a volume that arrives without a transfer function is shown, chosen from its
@@ -53,6 +55,7 @@ impl SceneVolume {
             transfer_function,
             density_scale: 1.0,
             visible: true,
+            source: None,
         }
     }
 

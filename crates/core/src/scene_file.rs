@@ -140,6 +140,49 @@ fn load_spec(path: &Path, base: &Path, i: usize, spec: &VolumeSpec) -> Result<Sc
     }
     v.density_scale = spec.density_scale;
     v.visible = spec.visible;
+    v.source = Some(file);
     v.validate(i).map_err(|e| e.in_file(path, ""))?;
     Ok(v)
+}
+
+/// Writes `scene` as a scene file at `path` (through a temporary file, so a failed write
+/// leaves no half file). Volume paths are written relative to the scene file's folder
+/// when they lie below it; transfer functions are written as points. Built-in volumes
+/// (no source file) cannot be saved: the error names them.
+pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
+    let base = path.parent().unwrap_or(Path::new("."));
+    let base_abs = std::fs::canonicalize(base).unwrap_or_else(|_| base.to_path_buf());
+    let mut volumes = Vec::new();
+    for (i, v) in scene.volumes.iter().enumerate() {
+        let src = v.source.as_ref().ok_or_else(|| {
+            Error::invalid(
+                format!("volumes[{i}]"),
+                format!("{:?} is built in and has no file to refer to; only volumes loaded from files can be saved", v.name),
+            )
+        })?;
+        let abs = std::fs::canonicalize(src).unwrap_or_else(|_| src.clone());
+        let rel = abs
+            .strip_prefix(&base_abs)
+            .map(Path::to_path_buf)
+            .unwrap_or(abs);
+        volumes.push(VolumeSpec {
+            path: rel,
+            name: Some(v.name.clone()),
+            window: Some(v.window),
+            transfer_function: Some(TfSpec::Points(v.transfer_function.clone())),
+            density_scale: v.density_scale,
+            visible: v.visible,
+        });
+    }
+    let file = SceneFile {
+        volumes,
+        camera: Some(scene.camera),
+        light: scene.light,
+        settings: scene.settings,
+    };
+    let text = serde_json::to_string_pretty(&file)
+        .map_err(|e| Error::format(path, "scene", e.to_string()))?;
+    let tmp = path.with_extension("json.partial");
+    std::fs::write(&tmp, text).map_err(|e| Error::io(path, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }

@@ -16,5 +16,5 @@ mod volumes;
 
 pub use context::{GpuContext, device_features, device_limits};
 pub use error::RenderError;
-pub use renderer::{Renderer, TimeSource};
+pub use renderer::{FrameTimer, Renderer, TimeSource};
 pub use shader::OutputFormat;

@@ -39,6 +39,59 @@ pub enum TimeSource {
     Wall,
 }
 
+/// GPU timestamps around one frame's compute pass.
+pub struct FrameTimer {
+    query: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    period_ns: f64,
+}
+
+impl FrameTimer {
+    /// A timer, or `None` when the device lacks TIMESTAMP_QUERY.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<Self> {
+        if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            return None;
+        }
+        let buffer = |label, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: 16,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Some(FrameTimer {
+            query: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("frame time"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolve: buffer(
+                "timestamps",
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            read: buffer(
+                "timestamps read",
+                wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            ),
+            period_ns: queue.get_timestamp_period() as f64,
+        })
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.query, 0..2, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.read, 0, 16);
+    }
+
+    /// The last submitted frame's GPU time in ms; waits for the GPU to finish it.
+    pub fn read_ms(&self, device: &wgpu::Device) -> Result<f64, RenderError> {
+        let bytes = map_read(device, &self.read)?;
+        let t: &[u64] = bytemuck::cast_slice(&bytes);
+        Ok(t[1].saturating_sub(t[0]) as f64 * self.period_ns / 1e6)
+    }
+}
+
 /// Renders scenes with the Phong, L1 and L2 kernels on a device the caller owns.
 pub struct Renderer {
     device: wgpu::Device,
@@ -157,6 +210,32 @@ impl Renderer {
         method: Method,
     ) -> Result<(), RenderError> {
         self.encode(encoder, target, format, width, height, method, None)
+    }
+
+    /// [`Renderer::render`] with GPU timestamps around the pass, written into `timer`
+    /// (read them after submitting with [`FrameTimer::read_ms`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_timed(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        width: u32,
+        height: u32,
+        method: Method,
+        timer: &FrameTimer,
+    ) -> Result<(), RenderError> {
+        self.encode(
+            encoder,
+            target,
+            format,
+            width,
+            height,
+            method,
+            Some(&timer.query),
+        )?;
+        timer.resolve(encoder);
+        Ok(())
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -285,68 +364,34 @@ impl Renderer {
     ) -> Result<(Vec<f64>, TimeSource), RenderError> {
         let target = self.offscreen(width, height);
         let view = target.create_view(&wgpu::TextureViewDescriptor::default());
-        let stamps = self
-            .device
-            .features()
-            .contains(wgpu::Features::TIMESTAMP_QUERY);
-        let query = stamps.then(|| {
-            self.device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("frame time"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2,
-            })
-        });
-        let resolve = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("timestamps"),
-            size: 16,
-            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let read = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("timestamps read"),
-            size: 16,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let period = self.queue.get_timestamp_period() as f64;
+        let timer = FrameTimer::new(&self.device, &self.queue);
+        let fmt = wgpu::TextureFormat::Rgba32Float;
         let mut times = Vec::new();
         for i in 0..warmup + frames {
             let mut enc = self.device.create_command_encoder(&Default::default());
-            self.encode(
-                &mut enc,
-                &view,
-                wgpu::TextureFormat::Rgba32Float,
-                width,
-                height,
-                method,
-                query.as_ref(),
-            )?;
-            if let Some(q) = &query {
-                enc.resolve_query_set(q, 0..2, &resolve, 0);
-                enc.copy_buffer_to_buffer(&resolve, 0, &read, 0, 16);
+            match &timer {
+                Some(t) => self.render_timed(&mut enc, &view, fmt, width, height, method, t)?,
+                None => self.render(&mut enc, &view, fmt, width, height, method)?,
             }
             let start = Instant::now();
             self.queue.submit([enc.finish()]);
-            let ms = if query.is_some() {
-                let bytes = self.map_read(&read)?;
-                let t: &[u64] = bytemuck::cast_slice(&bytes);
-                t[1].saturating_sub(t[0]) as f64 * period / 1e6
-            } else {
-                self.wait()?;
-                start.elapsed().as_secs_f64() * 1e3
+            let ms = match &timer {
+                Some(t) => t.read_ms(&self.device)?,
+                None => {
+                    self.wait()?;
+                    start.elapsed().as_secs_f64() * 1e3
+                }
             };
             if i >= warmup {
                 times.push(ms);
             }
         }
-        Ok((
-            times,
-            if stamps {
-                TimeSource::Timestamp
-            } else {
-                TimeSource::Wall
-            },
-        ))
+        let source = if timer.is_some() {
+            TimeSource::Timestamp
+        } else {
+            TimeSource::Wall
+        };
+        Ok((times, source))
     }
 
     fn offscreen(&self, width: u32, height: u32) -> wgpu::Texture {
@@ -374,21 +419,7 @@ impl Renderer {
     }
 
     fn map_read(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
-        let slice = buffer.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.wait()?;
-        rx.recv()
-            .map_err(|e| RenderError::Gpu(e.to_string()))?
-            .map_err(|e| RenderError::Gpu(e.to_string()))?;
-        let bytes = slice
-            .get_mapped_range()
-            .map_err(|e| RenderError::Gpu(e.to_string()))?
-            .to_vec();
-        buffer.unmap();
-        Ok(bytes)
+        map_read(&self.device, buffer)
     }
 
     fn pipeline(
@@ -420,6 +451,27 @@ impl Renderer {
                 })
             })
     }
+}
+
+/// Maps `buffer` for reading, waits for the GPU, and copies its bytes out.
+fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| RenderError::Gpu(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| RenderError::Gpu(e.to_string()))?
+        .map_err(|e| RenderError::Gpu(e.to_string()))?;
+    let bytes = slice
+        .get_mapped_range()
+        .map_err(|e| RenderError::Gpu(e.to_string()))?
+        .to_vec();
+    buffer.unmap();
+    Ok(bytes)
 }
 
 fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEntry<'_> {

@@ -1,0 +1,378 @@
+//! The eframe application: panels on the left, the rendered frame in the middle, shown
+//! from the renderer's own storage texture without a CPU copy.
+
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use eframe::egui::{self, Color32};
+use eframe::egui_wgpu;
+use glam::Vec3;
+use lumivol_core::load::load_volume;
+use lumivol_core::scene_file::{load_scene, save_scene};
+use lumivol_render::{FrameTimer, Renderer};
+
+use super::panels::{PanelActions, controls, light_from_disc};
+use super::state::ViewerState;
+use super::tf_editor::{EditorMemory, histogram};
+
+/// Saving a screenshot after a number of frames, then closing (the smoke test).
+pub struct ScreenshotPlan {
+    pub path: PathBuf,
+    pub after_frames: u32,
+}
+
+struct Target {
+    view: wgpu::TextureView,
+    id: egui::TextureId,
+    size: [u32; 2],
+}
+
+pub struct ViewerApp {
+    state: ViewerState,
+    rs: egui_wgpu::RenderState,
+    renderer: Renderer,
+    timer: Option<FrameTimer>,
+    target: Option<Target>,
+    hist: Option<(usize, [f32; 2], Vec<f32>)>,
+    mem: EditorMemory,
+    interacting: bool,
+    frames: u32,
+    plan: Option<ScreenshotPlan>,
+    shot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
+    shot_requested: bool,
+    pending_shot_path: Option<PathBuf>,
+}
+
+const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+impl ViewerApp {
+    pub fn new(
+        rs: egui_wgpu::RenderState,
+        state: ViewerState,
+        plan: Option<ScreenshotPlan>,
+    ) -> Self {
+        let renderer = Renderer::new(&rs.device, &rs.queue);
+        let timer = FrameTimer::new(&rs.device, &rs.queue);
+        ViewerApp {
+            state,
+            rs,
+            renderer,
+            timer,
+            target: None,
+            hist: None,
+            mem: EditorMemory::default(),
+            interacting: false,
+            frames: 0,
+            plan,
+            shot: Arc::new(Mutex::new(None)),
+            shot_requested: false,
+            pending_shot_path: None,
+        }
+    }
+
+    fn load_files(&mut self, files: Vec<PathBuf>) {
+        for f in files {
+            match load_volume(&f) {
+                Ok(mut v) => {
+                    v.name = lumivol_core::load::volume_name(&f);
+                    self.state.add_volume(Arc::new(v));
+                    if let Some(last) = self.state.scene.volumes.last_mut() {
+                        last.source = Some(f.clone());
+                    }
+                }
+                Err(e) => self.state.error = Some(e.to_string()),
+            }
+        }
+    }
+
+    fn handle_actions(&mut self, act: PanelActions) {
+        if act.open_files
+            && let Some(files) = rfd::FileDialog::new()
+                .add_filter("Volumes", &["nii", "gz", "raw", "json"])
+                .pick_files()
+        {
+            self.load_files(files);
+        }
+        if act.load_scene
+            && let Some(p) = rfd::FileDialog::new()
+                .add_filter("Scene", &["json"])
+                .pick_file()
+        {
+            match load_scene(&p) {
+                Ok(scene) => {
+                    self.state.scene = scene;
+                    self.state.selected = 0;
+                    self.state.volumes_changed = true;
+                    self.state.touch();
+                }
+                Err(e) => self.state.error = Some(e.to_string()),
+            }
+        }
+        if act.save_scene
+            && let Some(p) = rfd::FileDialog::new()
+                .add_filter("Scene", &["json"])
+                .save_file()
+            && let Err(e) = save_scene(&self.state.scene, &p)
+        {
+            self.state.error = Some(e.to_string());
+        }
+        if act.screenshot
+            && let Some(p) = rfd::FileDialog::new()
+                .add_filter("PNG", &["png"])
+                .save_file()
+        {
+            self.pending_shot_path = Some(p);
+        }
+        if act.reset_camera {
+            self.state.scene.frame_all();
+            self.state.touch();
+        }
+    }
+
+    fn ensure_target(&mut self, w: u32, h: u32) {
+        if self.target.as_ref().is_some_and(|t| t.size == [w, h]) {
+            return;
+        }
+        let texture = self.rs.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("viewer frame"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let mut r = self.rs.renderer.write();
+        let id = match &self.target {
+            Some(t) => {
+                r.update_egui_texture_from_wgpu_texture(
+                    &self.rs.device,
+                    &view,
+                    wgpu::FilterMode::Linear,
+                    t.id,
+                );
+                t.id
+            }
+            None => r.register_native_texture(&self.rs.device, &view, wgpu::FilterMode::Linear),
+        };
+        drop(r);
+        self.target = Some(Target {
+            view,
+            id,
+            size: [w, h],
+        });
+        self.state.touch();
+    }
+
+    /// Renders when something changed: coarser while the user drags, full when still.
+    fn render(&mut self, w: u32, h: u32) {
+        if !self.state.dirty {
+            return;
+        }
+        let mut scene = self.state.scene.clone();
+        if self.interacting {
+            scene.settings.step_mm *= 2.0;
+            scene.settings.shadow_step_mm *= 2.0;
+        }
+        if let Err(e) = self.renderer.set_scene(&scene) {
+            self.state.error = Some(e.to_string());
+            self.state.dirty = false;
+            return;
+        }
+        self.state.volumes_changed = false;
+        let Some(t) = &self.target else { return };
+        let mut enc = self.rs.device.create_command_encoder(&Default::default());
+        let result = match &self.timer {
+            Some(timer) => self.renderer.render_timed(
+                &mut enc,
+                &t.view,
+                FORMAT,
+                w,
+                h,
+                self.state.method,
+                timer,
+            ),
+            None => self
+                .renderer
+                .render(&mut enc, &t.view, FORMAT, w, h, self.state.method),
+        };
+        if let Err(e) = result {
+            self.state.error = Some(e.to_string());
+        }
+        self.rs.queue.submit([enc.finish()]);
+        if let Some(timer) = &self.timer
+            && let Ok(ms) = timer.read_ms(&self.rs.device)
+        {
+            self.state.frame_ms = Some((ms, w, h));
+        }
+        self.state.dirty = false;
+        self.frames += 1;
+    }
+
+    fn viewport_input(&mut self, ui: &egui::Ui, resp: &egui::Response) {
+        let cam = &mut self.state.scene.camera;
+        let (mods, scroll) = ui.input(|i| (i.modifiers, i.smooth_scroll_delta.y));
+        let d = resp.drag_delta();
+        let mut changed = false;
+        if resp.dragged_by(egui::PointerButton::Primary) && mods.ctrl {
+            if let Some(p) = resp.interact_pointer_pos() {
+                let r = resp.rect;
+                let (u, v) = (
+                    (p.x - r.center().x) / (0.5 * r.width()),
+                    (r.center().y - p.y) / (0.5 * r.height()),
+                );
+                let f = cam.frame();
+                self.state.scene.light.direction =
+                    light_from_disc(u, v, false, f.right, f.up, -f.forward).to_array();
+                changed = true;
+            }
+        } else if resp.dragged_by(egui::PointerButton::Secondary) || (resp.dragged() && mods.shift)
+        {
+            let f = cam.frame();
+            let dist = Vec3::from(cam.position).distance(Vec3::from(cam.target));
+            let k = dist * 2.0 * f.tan_half_fov / resp.rect.height().max(1.0);
+            let shift = (-d.x * f.right + d.y * f.up) * k;
+            cam.position = (Vec3::from(cam.position) + shift).to_array();
+            cam.target = (Vec3::from(cam.target) + shift).to_array();
+            changed = true;
+        } else if resp.dragged() {
+            cam.orbit(-d.x * 0.01, -d.y * 0.01);
+            changed = true;
+        }
+        if resp.hovered() && scroll != 0.0 {
+            let t = Vec3::from(cam.target);
+            let off = (Vec3::from(cam.position) - t) * (-scroll * 0.002).exp();
+            cam.position = (t + off).to_array();
+            changed = true;
+        }
+        if resp.double_clicked() {
+            self.state.scene.frame_all();
+            changed = true;
+        }
+        if changed {
+            self.state.touch();
+        }
+    }
+
+    fn screenshots(&mut self, ui: &egui::Ui) {
+        let due = self
+            .plan
+            .as_ref()
+            .is_some_and(|p| self.frames >= p.after_frames);
+        if self.plan.is_some() && !due {
+            // The smoke test asks for N rendered frames: render every frame until then.
+            self.state.touch();
+        }
+        if (due || self.pending_shot_path.is_some()) && !self.shot_requested {
+            let slot = self.shot.clone();
+            ui.ctx()
+                .request_screenshot(move |img| *slot.lock().unwrap() = Some(img));
+            self.shot_requested = true;
+        }
+        let taken = self.shot.lock().unwrap().take();
+        if let Some(img) = taken {
+            self.shot_requested = false;
+            let path = self
+                .pending_shot_path
+                .take()
+                .or_else(|| self.plan.as_ref().map(|p| p.path.clone()));
+            if let Some(path) = path {
+                if let Err(e) = save_color_image(&img, &path) {
+                    self.state.error = Some(format!("{}: {e}", path.display()));
+                }
+                if self.plan.as_ref().is_some_and(|p| p.path == path) {
+                    ui.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+            }
+        }
+        if self.plan.is_some() || self.shot_requested {
+            ui.ctx().request_repaint();
+        }
+    }
+}
+
+fn save_color_image(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
+    let [w, h] = img.size;
+    let rgb: Vec<u8> = img
+        .pixels
+        .iter()
+        .flat_map(|c| [c.r(), c.g(), c.b()])
+        .collect();
+    image::save_buffer(path, &rgb, w as u32, h as u32, image::ColorType::Rgb8)
+        .map_err(|e| e.to_string())
+}
+
+impl eframe::App for ViewerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let dropped: Vec<PathBuf> = ui.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
+        if !dropped.is_empty() {
+            self.load_files(dropped);
+        }
+        let sel = self.state.selected;
+        let key = self
+            .state
+            .scene
+            .volumes
+            .get(sel)
+            .map(|v| (Arc::as_ptr(&v.data) as usize, v.window));
+        let hist = match (&self.hist, key) {
+            (Some((p, w, h)), Some((kp, kw))) if *p == kp && *w == kw => h.clone(),
+            (_, Some((kp, kw))) => {
+                let h = histogram(&self.state.scene.volumes[sel], 64);
+                self.hist = Some((kp, kw, h.clone()));
+                h
+            }
+            _ => Vec::new(),
+        };
+        let act = egui::Panel::left("controls")
+            .default_size(340.0)
+            .show(ui, |ui| controls(ui, &mut self.state, &hist, &mut self.mem))
+            .inner;
+        self.handle_actions(act);
+        egui::CentralPanel::default()
+            .frame(egui::Frame::new().fill(Color32::BLACK))
+            .show(ui, |ui| {
+                if let Some(e) = self.state.error.clone() {
+                    ui.horizontal(|ui| {
+                        ui.colored_label(Color32::from_rgb(255, 110, 90), e);
+                        if ui.button("dismiss").clicked() {
+                            self.state.error = None;
+                        }
+                    });
+                }
+                let avail = ui.available_size();
+                let ppp = ui.pixels_per_point();
+                let was = self.interacting;
+                self.interacting = ui.ctx().dragged_id().is_some();
+                if was && !self.interacting {
+                    self.state.touch();
+                }
+                let scale = self.state.render_scale * if self.interacting { 0.5 } else { 1.0 };
+                let w = ((avail.x * ppp * scale) as u32).max(8);
+                let h = ((avail.y * ppp * scale) as u32).max(8);
+                self.ensure_target(w, h);
+                if self.state.scene.volumes.iter().any(|v| v.visible) {
+                    self.render(w, h);
+                }
+                if let Some(t) = &self.target {
+                    let img = egui::Image::from_texture(egui::load::SizedTexture::new(t.id, avail))
+                        .sense(egui::Sense::click_and_drag());
+                    let resp = ui.add(img);
+                    self.viewport_input(ui, &resp);
+                }
+            });
+        self.screenshots(ui);
+    }
+}

@@ -1,0 +1,71 @@
+//! `lumivol view`: the egui viewer on one wgpu device shared with `lumivol-render`.
+
+mod app;
+mod panels;
+mod state;
+mod tf_editor;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{Result, anyhow};
+use clap::Args;
+use eframe::{egui, egui_wgpu};
+use lumivol_render::{device_features, device_limits};
+
+use crate::inputs::SceneArgs;
+use app::{ScreenshotPlan, ViewerApp};
+use state::ViewerState;
+
+#[derive(Args, Debug, Default)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Save a screenshot of the window to this PNG after `--frames` frames, then exit.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Frames to render before the screenshot.
+    #[arg(long, default_value_t = 3)]
+    pub frames: u32,
+}
+
+/// Opens the viewer window.
+pub fn run(args: ViewArgs) -> Result<()> {
+    let scene = args.scene.scene()?;
+    let state = ViewerState::new(scene);
+    let plan = args.screenshot.map(|path| ScreenshotPlan {
+        path,
+        after_frames: args.frames.max(1),
+    });
+    let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
+    setup.device_descriptor = Arc::new(|adapter: &wgpu::Adapter| wgpu::DeviceDescriptor {
+        label: Some("lumivol viewer"),
+        required_features: device_features(adapter),
+        required_limits: device_limits(adapter),
+        ..Default::default()
+    });
+    let mut options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("lumivol")
+            .with_inner_size([1280.0, 800.0]),
+        ..Default::default()
+    };
+    options.wgpu_options.wgpu_setup = setup.into();
+    eframe::run_native(
+        "lumivol",
+        options,
+        Box::new(move |cc| {
+            let rs = cc
+                .wgpu_render_state
+                .clone()
+                .ok_or("the wgpu renderer did not start")?;
+            Ok(Box::new(ViewerApp::new(rs, state, plan)))
+        }),
+    )
+    .map_err(|e| {
+        anyhow!(
+            "could not open the viewer: {e}. It needs a display and a GPU adapter; without a GPU \
+             install Mesa's software Vulkan driver (apt-get install -y mesa-vulkan-drivers)"
+        )
+    })
+}

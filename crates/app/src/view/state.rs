@@ -1,0 +1,234 @@
+//! What the viewer shows and edits, apart from any GPU: the scene, the selection, the
+//! method and the edits the panels make. Kept free of wgpu so the UI logic is tested
+//! headlessly.
+
+use std::sync::Arc;
+
+use lumivol_core::transfer::{ControlPoint, PRESETS, TransferFunction};
+use lumivol_core::{Method, Scene, SceneVolume, VolumeData};
+
+/// The viewer's state.
+pub struct ViewerState {
+    /// The scene being shown.
+    pub scene: Scene,
+    /// The volume whose transfer function the editor shows.
+    pub selected: usize,
+    /// Shading model.
+    pub method: Method,
+    /// Fraction of the viewport's pixels rendered when still (1 = full resolution).
+    pub render_scale: f32,
+    /// Set when anything that changes the image changed; the app clears it after
+    /// rendering.
+    pub dirty: bool,
+    /// Set when the set of volumes or their voxels changed (new upload needed).
+    pub volumes_changed: bool,
+    /// The last error (bad file, device limit), shown in the window.
+    pub error: Option<String>,
+    /// The last GPU frame time (ms) and the size it was rendered at.
+    pub frame_ms: Option<(f64, u32, u32)>,
+}
+
+impl ViewerState {
+    /// A state showing `scene`.
+    pub fn new(scene: Scene) -> Self {
+        ViewerState {
+            scene,
+            selected: 0,
+            method: Method::L2,
+            render_scale: 0.4,
+            dirty: true,
+            volumes_changed: true,
+            error: None,
+            frame_ms: None,
+        }
+    }
+
+    /// Marks the image out of date.
+    pub fn touch(&mut self) {
+        self.dirty = true;
+    }
+
+    /// Adds a loaded volume with an automatic preset; frames the camera on the first one.
+    pub fn add_volume(&mut self, data: Arc<VolumeData>) {
+        let was_empty = self.scene.volumes.is_empty();
+        self.scene.volumes.push(SceneVolume::new_auto(data));
+        self.selected = self.scene.volumes.len() - 1;
+        if was_empty {
+            self.scene.frame_all();
+        }
+        self.volumes_changed = true;
+        self.dirty = true;
+    }
+
+    /// Removes volume `i` (nothing happens for an index out of range).
+    pub fn remove_volume(&mut self, i: usize) {
+        if i < self.scene.volumes.len() {
+            self.scene.volumes.remove(i);
+            self.selected = self
+                .selected
+                .min(self.scene.volumes.len().saturating_sub(1));
+            self.volumes_changed = true;
+            self.dirty = true;
+        }
+    }
+
+    /// Swaps volume `i` with the one before it.
+    pub fn move_up(&mut self, i: usize) {
+        if i > 0 && i < self.scene.volumes.len() {
+            self.scene.volumes.swap(i, i - 1);
+            if self.selected == i {
+                self.selected = i - 1;
+            }
+            self.volumes_changed = true;
+            self.dirty = true;
+        }
+    }
+
+    /// Shows or hides volume `i`.
+    pub fn set_visible(&mut self, i: usize, visible: bool) {
+        if let Some(v) = self.scene.volumes.get_mut(i) {
+            v.visible = visible;
+            self.volumes_changed = true;
+            self.dirty = true;
+        }
+    }
+
+    /// Replaces volume `i`'s transfer function by preset `name`.
+    pub fn set_preset(&mut self, i: usize, name: &str) {
+        if let (Some(v), Ok(tf)) = (
+            self.scene.volumes.get_mut(i),
+            TransferFunction::preset(name),
+        ) {
+            v.transfer_function = tf;
+            self.dirty = true;
+        }
+    }
+
+    /// Switches the shading model.
+    pub fn set_method(&mut self, m: Method) {
+        if self.method != m {
+            self.method = m;
+            self.dirty = true;
+        }
+    }
+
+    fn tf_mut(&mut self, vol: usize) -> Option<&mut TransferFunction> {
+        self.scene
+            .volumes
+            .get_mut(vol)
+            .map(|v| &mut v.transfer_function)
+    }
+
+    /// Adds a control point at `s` with `opacity`, its colour and β interpolated from the
+    /// curve there; returns its index.
+    pub fn add_point(&mut self, vol: usize, s: f32, opacity: f32) -> Option<usize> {
+        let tf = self.tf_mut(vol)?;
+        let mut p = tf.eval(s.clamp(0.0, 1.0));
+        p.s = s.clamp(0.0, 1.0);
+        p.opacity = opacity.clamp(0.0, 1.0);
+        let at = tf.points.partition_point(|q| q.s <= p.s);
+        tf.points.insert(at, p);
+        self.dirty = true;
+        Some(at)
+    }
+
+    /// Moves point `idx` to `(s, opacity)`, keeping the points sorted: `s` is held
+    /// between its neighbours.
+    pub fn move_point(&mut self, vol: usize, idx: usize, s: f32, opacity: f32) {
+        let Some(tf) = self.tf_mut(vol) else { return };
+        if idx >= tf.points.len() {
+            return;
+        }
+        let lo = if idx > 0 { tf.points[idx - 1].s } else { 0.0 };
+        let hi = tf.points.get(idx + 1).map_or(1.0, |p| p.s);
+        let p = &mut tf.points[idx];
+        p.s = s.clamp(lo, hi);
+        p.opacity = opacity.clamp(0.0, 1.0);
+        self.dirty = true;
+    }
+
+    /// Deletes point `idx`; the last point stays (a TF needs one).
+    pub fn delete_point(&mut self, vol: usize, idx: usize) {
+        let Some(tf) = self.tf_mut(vol) else { return };
+        if tf.points.len() > 1 && idx < tf.points.len() {
+            tf.points.remove(idx);
+            self.dirty = true;
+        }
+    }
+
+    /// Sets point `idx`'s colour and scatter fraction.
+    pub fn set_point_look(&mut self, vol: usize, idx: usize, color: [f32; 3], scatter: f32) {
+        let Some(tf) = self.tf_mut(vol) else { return };
+        if let Some(p) = tf.points.get_mut(idx) {
+            *p = ControlPoint {
+                color: color.map(|c| c.clamp(0.0, 1.0)),
+                scatter: scatter.clamp(0.0, 1.0),
+                ..*p
+            };
+            self.dirty = true;
+        }
+    }
+}
+
+/// The preset names offered in the panel.
+pub fn presets() -> &'static [&'static str] {
+    PRESETS
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lumivol_core::demo::demo_scene;
+
+    fn state() -> ViewerState {
+        ViewerState::new(demo_scene("pair").unwrap())
+    }
+
+    #[test]
+    fn points_stay_sorted_and_valid() {
+        let mut s = state();
+        let n = s.scene.volumes[0].transfer_function.points.len();
+        let i = s.add_point(0, 0.5, 0.4).unwrap();
+        assert_eq!(s.scene.volumes[0].transfer_function.points.len(), n + 1);
+        s.move_point(0, i, 2.0, -1.0);
+        let tf = &s.scene.volumes[0].transfer_function;
+        tf.validate().unwrap();
+        assert!(tf.points[i].s <= tf.points.get(i + 1).map_or(1.0, |p| p.s));
+        assert_eq!(tf.points[i].opacity, 0.0);
+        s.delete_point(0, i);
+        assert_eq!(s.scene.volumes[0].transfer_function.points.len(), n);
+        for _ in 0..10 {
+            s.delete_point(0, 0);
+        }
+        assert_eq!(
+            s.scene.volumes[0].transfer_function.points.len(),
+            1,
+            "one point stays"
+        );
+    }
+
+    #[test]
+    fn volume_list_edits() {
+        let mut s = state();
+        let names = |s: &ViewerState| {
+            s.scene
+                .volumes
+                .iter()
+                .map(|v| v.name.clone())
+                .collect::<Vec<_>>()
+        };
+        let before = names(&s);
+        s.move_up(1);
+        assert_eq!(names(&s), vec![before[1].clone(), before[0].clone()]);
+        s.set_visible(0, false);
+        assert!(!s.scene.volumes[0].visible);
+        s.remove_volume(0);
+        assert_eq!(s.scene.volumes.len(), 1);
+        assert!(s.volumes_changed && s.dirty);
+        s.set_preset(0, "opaque");
+        assert_eq!(
+            s.scene.volumes[0].transfer_function,
+            TransferFunction::preset("opaque").unwrap()
+        );
+    }
+}
