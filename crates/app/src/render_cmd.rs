@@ -191,7 +191,7 @@ fn relative_noise(mean: &lumivol_core::Image, err: &lumivol_core::Image) -> f64 
     if m2 > 0.0 { (e2 / m2).sqrt() } else { 0.0 }
 }
 
-fn to_method(m: MethodArg) -> Option<Method> {
+pub fn to_method(m: MethodArg) -> Option<Method> {
     match m {
         MethodArg::Phong => Some(Method::Phong),
         MethodArg::L1 => Some(Method::L1),

@@ -107,3 +107,37 @@ fn errors_name_file_line_column_and_field() {
         }
     }
 }
+
+/// A scene saved and loaded again is the same scene; built-in volumes cannot be saved.
+#[test]
+fn save_then_load_round_trips() {
+    use lumivol_core::scene_file::save_scene;
+    let dir = setup();
+    let p = dir.join("scene.json");
+    std::fs::write(&p, r#"{ "volumes": [ { "path": "vols/a.nii.gz", "transfer_function": "fa" } ], "light": { "direction": [1, 0, 0] } }"#).unwrap();
+    let mut s = load_scene(&p).unwrap();
+    s.volumes[0].window = [3.0, 90.0];
+    s.volumes[0].density_scale = 2.5;
+    s.settings.step_mm = 0.3;
+    let out = dir.join("saved.json");
+    save_scene(&s, &out).unwrap();
+    let back = load_scene(&out).unwrap();
+    assert_eq!(back.volumes[0].window, [3.0, 90.0]);
+    assert_eq!(back.volumes[0].density_scale, 2.5);
+    assert_eq!(
+        back.volumes[0].transfer_function,
+        s.volumes[0].transfer_function
+    );
+    assert_eq!(back.settings, s.settings);
+    assert_eq!(back.camera, s.camera);
+    assert_eq!(back.light, s.light);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("\"vols/a.nii.gz\""), "relative path: {text}");
+
+    let demo = lumivol_core::demo::demo_scene("pair").unwrap();
+    let e = save_scene(&demo, &dir.join("demo.json"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("built in"), "{e}");
+    assert!(!dir.join("demo.json").exists());
+}

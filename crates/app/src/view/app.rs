@@ -34,6 +34,8 @@ pub struct ViewerApp {
     timer: Option<FrameTimer>,
     target: Option<Target>,
     hist: Option<(usize, [f32; 2], Vec<f32>)>,
+    /// The last scene the GPU accepted: a refused volume (device limits) is undone.
+    last_good: Option<lumivol_core::Scene>,
     mem: EditorMemory,
     interacting: bool,
     frames: u32,
@@ -60,6 +62,7 @@ impl ViewerApp {
             timer,
             target: None,
             hist: None,
+            last_good: None,
             mem: EditorMemory::default(),
             interacting: false,
             frames: 0,
@@ -182,9 +185,17 @@ impl ViewerApp {
         }
         if let Err(e) = self.renderer.set_scene(&scene) {
             self.state.error = Some(e.to_string());
+            if let Some(good) = self.last_good.clone() {
+                self.state.scene = good;
+                self.state.selected = self
+                    .state
+                    .selected
+                    .min(self.state.scene.volumes.len().saturating_sub(1));
+            }
             self.state.dirty = false;
             return;
         }
+        self.last_good = Some(self.state.scene.clone());
         self.state.volumes_changed = false;
         let Some(t) = &self.target else { return };
         let mut enc = self.rs.device.create_command_encoder(&Default::default());
@@ -283,8 +294,18 @@ impl ViewerApp {
                 .take()
                 .or_else(|| self.plan.as_ref().map(|p| p.path.clone()));
             if let Some(path) = path {
-                if let Err(e) = save_color_image(&img, &path) {
-                    self.state.error = Some(format!("{}: {e}", path.display()));
+                match save_color_image(&img, &path) {
+                    Ok(()) => println!(
+                        "{}",
+                        serde_json::json!({
+                            "screenshot": path.display().to_string(),
+                            "method": self.state.method.name(),
+                            "frame_ms": self.state.frame_ms.map(|f| f.0),
+                            "render_size": self.state.frame_ms.map(|f| [f.1, f.2]),
+                            "window": [img.size[0], img.size[1]],
+                        })
+                    ),
+                    Err(e) => self.state.error = Some(format!("{}: {e}", path.display())),
                 }
                 if self.plan.as_ref().is_some_and(|p| p.path == path) {
                     ui.send_viewport_cmd(egui::ViewportCommand::Close);

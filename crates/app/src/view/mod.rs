@@ -17,7 +17,7 @@ use crate::inputs::SceneArgs;
 use app::{ScreenshotPlan, ViewerApp};
 use state::ViewerState;
 
-#[derive(Args, Debug, Default)]
+#[derive(Args, Debug)]
 pub struct ViewArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
@@ -27,12 +27,28 @@ pub struct ViewArgs {
     /// Frames to render before the screenshot.
     #[arg(long, default_value_t = 3)]
     pub frames: u32,
+    /// The shading model to start with.
+    #[arg(long, value_enum, default_value = "l2")]
+    pub method: crate::render_cmd::MethodArg,
+}
+
+impl Default for ViewArgs {
+    fn default() -> Self {
+        ViewArgs {
+            scene: SceneArgs::default(),
+            screenshot: None,
+            frames: 3,
+            method: crate::render_cmd::MethodArg::L2,
+        }
+    }
 }
 
 /// Opens the viewer window.
 pub fn run(args: ViewArgs) -> Result<()> {
     let scene = args.scene.scene()?;
-    let state = ViewerState::new(scene);
+    let mut state = ViewerState::new(scene);
+    state.method = crate::render_cmd::to_method(args.method)
+        .ok_or_else(|| anyhow!("--method path is not interactive; use phong, l1 or l2"))?;
     let plan = args.screenshot.map(|path| ScreenshotPlan {
         path,
         after_frames: args.frames.max(1),
