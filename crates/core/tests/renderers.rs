@@ -203,27 +203,15 @@ fn renders_are_deterministic_and_ordered_by_cost_of_light() {
                 .all(|p| p.iter().all(|v| v.is_finite()) && (0.0..=1.0).contains(&p[3]))
         );
     }
-    let pt = render_path(
-        &PreparedScene::new(&scene),
-        PathSettings {
+    let path = || {
+        let ps = PathSettings {
             spp: 2,
             max_depth: 0,
-        },
-        24,
-        16,
-        &|_| {},
-    );
-    let pt2 = render_path(
-        &PreparedScene::new(&scene),
-        PathSettings {
-            spp: 2,
-            max_depth: 0,
-        },
-        24,
-        16,
-        &|_| {},
-    );
-    assert_eq!(pt.mean, pt2.mean);
+        };
+        render_path(&PreparedScene::new(&scene), ps, 24, 16, &|_| {}).mean
+    };
+    let (pt, pt2) = (path(), path());
+    assert_eq!(pt, pt2);
 }
 
 /// Jumping over empty space changes the time, not the image: every jumped sample had
