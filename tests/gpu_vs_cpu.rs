@@ -138,3 +138,83 @@ fn over_the_limits_is_a_clear_error() {
     // The previous scene is untouched.
     assert_eq!(renderer.render_image(Method::Phong, 16, 8).unwrap(), before);
 }
+
+#[path = "support/random_scene.rs"]
+mod random_scene;
+
+/// Random scenes (1–3 volumes — each volume count is its own pipeline, and llvmpipe
+/// compiles the 8-volume L2 kernel slowly; 8 volumes are tested below — random affines
+/// and TFs, cameras sometimes inside) render
+/// the same on the GPU as on the CPU: relRMSE < 1 % or, for nearly black images, max
+/// |Δ| < 2·10⁻³ of the radiance bound. f32 volumes, so the texture filter is exact
+/// enough that only rounding remains.
+#[test]
+fn random_scenes_gpu_equals_cpu() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+    let ctx = context();
+    // The runner takes a Fn closure: the renderer lives in a RefCell.
+    let renderer = std::cell::RefCell::new(Renderer::new(&ctx.device, &ctx.queue));
+    let mut runner = TestRunner::new(Config {
+        cases: 16,
+        ..Config::default()
+    });
+    let result = runner.run(&random_scene::scene_spec_up_to(3), |spec| {
+        let scene = random_scene::build(&spec);
+        let mut renderer = renderer.borrow_mut();
+        renderer.set_scene(&scene).unwrap();
+        let prepared = PreparedScene::new(&scene);
+        let bound = random_scene::radiance_bound(&scene) as f64;
+        for m in Method::ALL {
+            let gpu = renderer.render_image(m, 16, 12).unwrap();
+            let cpu = render(&prepared, m, 16, 12, &|_| {});
+            let c = compare(&gpu, &cpu, true).unwrap();
+            prop_assert!(
+                c.rel_rmse < REL_RMSE || c.max_abs < 2e-3 * bound,
+                "{}: {c:?} (bound {bound})",
+                m.name()
+            );
+        }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+/// All 8 slots at once: eight volumes with different affines, GPU = CPU.
+#[test]
+fn eight_volumes_gpu_equals_cpu() {
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let tf = TransferFunction::preset("translucent").unwrap();
+    let vols = (0..8)
+        .map(|i| {
+            let mut d = marschner_lobb_volume(12, 1.0);
+            let a = i as f32 * std::f32::consts::TAU / 8.0;
+            d.world_from_index =
+                Mat4::from_translation(Vec3::new(9.0 * a.cos(), 9.0 * a.sin(), 0.0))
+                    * Mat4::from_rotation_z(a)
+                    * d.world_from_index;
+            let mut v = SceneVolume::new(Arc::new(d), tf.clone());
+            v.window = [0.3, 0.8];
+            v
+        })
+        .collect();
+    let scene = Scene::with_auto_camera(vols);
+    renderer.set_scene(&scene).unwrap();
+    let prepared = PreparedScene::new(&scene);
+    for m in [Method::Phong, Method::L1] {
+        let c = compare(
+            &renderer.render_image(m, 32, 24).unwrap(),
+            &render(&prepared, m, 32, 24, &|_| {}),
+            true,
+        )
+        .unwrap();
+        assert!(
+            c.rel_rmse < REL_RMSE && c.pixels > 100,
+            "{}: {c:?}",
+            m.name()
+        );
+    }
+}
