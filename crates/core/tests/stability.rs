@@ -137,7 +137,7 @@ mod edge_cases {
 
     #[test]
     fn one_voxel_thick_volume() {
-        let vals: Vec<f32> = (0..32 * 32).map(|i| ((i % 32) as f32 / 31.0)).collect();
+        let vals: Vec<f32> = (0..32 * 32).map(|i| (i % 32) as f32 / 31.0).collect();
         let d = VolumeData::new(
             "slab",
             [32, 32, 1],
