@@ -12,6 +12,8 @@ pub mod camera;
 pub mod compare;
 pub mod demo;
 pub mod error;
+#[doc(hidden)]
+pub mod fuzz_entry;
 pub mod gradient;
 pub mod image;
 pub mod light;

@@ -39,11 +39,47 @@ pub struct RawSidecar {
     pub header_bytes: u64,
 }
 
+/// A parsed sidecar: what to read and how.
+#[derive(Clone, Debug)]
+pub struct RawLayout {
+    /// The voxel file (the sidecar's `file`, relative to the sidecar's folder).
+    pub raw_path: std::path::PathBuf,
+    pub ty: SourceType,
+    pub big_endian: bool,
+    pub dims: [u32; 3],
+    pub world_from_index: Mat4,
+    pub header_bytes: u64,
+}
+
+impl RawLayout {
+    /// The exact length the voxel file must have, or `None` if it overflows.
+    pub fn expected_len(&self) -> Option<u64> {
+        let n = self
+            .dims
+            .iter()
+            .try_fold(1u64, |a, &d| a.checked_mul(d as u64))?;
+        n.checked_mul(self.ty.size() as u64)?
+            .checked_add(self.header_bytes)
+    }
+}
+
 /// Loads the volume a sidecar describes; the `.raw` file must be exactly
-/// `header_bytes + dims product × type size` long.
+/// `header_bytes + dims product × type size` long (checked before it is read).
 pub fn load_raw_sidecar(sidecar: &Path) -> Result<VolumeData> {
     let text = std::fs::read_to_string(sidecar).map_err(|e| Error::io(sidecar, e))?;
-    let sc: RawSidecar = serde_json::from_str(&text).map_err(|e| {
+    let layout = parse_raw_sidecar(sidecar, &text)?;
+    let raw_path = &layout.raw_path;
+    let len = std::fs::metadata(raw_path)
+        .map_err(|e| Error::io(raw_path, e))?
+        .len();
+    check_len(sidecar, &layout, len)?;
+    let bytes = std::fs::read(raw_path).map_err(|e| Error::io(raw_path, e))?;
+    raw_volume(sidecar, &layout, &bytes)
+}
+
+/// Parses sidecar `text` (from file `sidecar`, named in errors).
+pub fn parse_raw_sidecar(sidecar: &Path, text: &str) -> Result<RawLayout> {
+    let sc: RawSidecar = serde_json::from_str(text).map_err(|e| {
         Error::format(
             sidecar,
             format!("line {}, column {}", e.line(), e.column()),
@@ -60,7 +96,7 @@ pub fn load_raw_sidecar(sidecar: &Path) -> Result<VolumeData> {
             ),
         )
     })?;
-    let big = match sc.endianness.as_deref() {
+    let big_endian = match sc.endianness.as_deref() {
         None | Some("little") => false,
         Some("big") => true,
         Some(other) => {
@@ -74,7 +110,10 @@ pub fn load_raw_sidecar(sidecar: &Path) -> Result<VolumeData> {
     check_dims("", sc.dims).map_err(|e| e.in_file(sidecar, ""))?;
     let world_from_index = sidecar_affine(sidecar, &sc)?;
     let file_name = sc.file.clone().unwrap_or_else(|| {
-        let n = sidecar.file_name().unwrap().to_string_lossy();
+        let n = sidecar
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let stem = n.strip_suffix(".json").unwrap_or(&n);
         if stem.ends_with(".raw") {
             stem.to_string()
@@ -82,31 +121,52 @@ pub fn load_raw_sidecar(sidecar: &Path) -> Result<VolumeData> {
             format!("{stem}.raw")
         }
     });
-    let raw_path = sidecar.parent().unwrap_or(Path::new(".")).join(file_name);
-    let n = sc.dims.iter().map(|&d| d as u64).product::<u64>() * ty.size() as u64;
-    let expected = sc.header_bytes + n;
-    let len = std::fs::metadata(&raw_path)
-        .map_err(|e| Error::io(&raw_path, e))?
-        .len();
-    if len != expected {
-        return Err(Error::format(
-            &raw_path,
+    Ok(RawLayout {
+        raw_path: sidecar.parent().unwrap_or(Path::new(".")).join(file_name),
+        ty,
+        big_endian,
+        dims: sc.dims,
+        world_from_index,
+        header_bytes: sc.header_bytes,
+    })
+}
+
+fn check_len(sidecar: &Path, l: &RawLayout, len: u64) -> Result<()> {
+    match l.expected_len() {
+        Some(expected) if expected == len => Ok(()),
+        expected => Err(Error::format(
+            &l.raw_path,
             "size",
             format!(
-                "file has {len} bytes but the sidecar {} says {} header bytes + dims {:?} × {} ({} bytes) = {expected}",
+                "file has {len} bytes but the sidecar {} says {} header bytes + dims {:?} × {} ({} bytes) = {}",
                 sidecar.display(),
-                sc.header_bytes,
-                sc.dims,
-                ty.name(),
-                ty.size()
+                l.header_bytes,
+                l.dims,
+                l.ty.name(),
+                l.ty.size(),
+                expected.map_or("more than 2^64".to_string(), |e| e.to_string())
             ),
-        ));
+        )),
     }
-    let all = std::fs::read(&raw_path).map_err(|e| Error::io(&raw_path, e))?;
-    let voxels = decode_voxels(&raw_path, &all[sc.header_bytes as usize..], ty, big)?;
-    let mut vol = VolumeData::new(volume_name(sidecar), sc.dims, voxels, world_from_index)
-        .map_err(|e| e.in_file(sidecar, ""))?;
-    vol.source_type = ty.name().to_string();
+}
+
+/// The volume from a voxel file's `bytes` laid out as `layout` says.
+pub fn raw_volume(sidecar: &Path, layout: &RawLayout, bytes: &[u8]) -> Result<VolumeData> {
+    check_len(sidecar, layout, bytes.len() as u64)?;
+    let voxels = decode_voxels(
+        &layout.raw_path,
+        &bytes[layout.header_bytes as usize..],
+        layout.ty,
+        layout.big_endian,
+    )?;
+    let mut vol = VolumeData::new(
+        volume_name(sidecar),
+        layout.dims,
+        voxels,
+        layout.world_from_index,
+    )
+    .map_err(|e| e.in_file(sidecar, ""))?;
+    vol.source_type = layout.ty.name().to_string();
     Ok(vol)
 }
 

@@ -122,6 +122,46 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<SceneFile> {
     })
 }
 
+/// Parses a scene file's text and checks every value that does not need the volumes
+/// themselves (transfer functions, windows, density, camera, light, settings).
+pub fn check_scene_text(path: &Path, text: &str) -> Result<SceneFile> {
+    let file = parse_scene(path, text)?;
+    for (i, spec) in file.volumes.iter().enumerate() {
+        match &spec.transfer_function {
+            Some(TfSpec::Preset(name)) => {
+                TransferFunction::preset(name)
+                    .map_err(|e| e.in_file(path, &format!("volumes[{i}]")))?;
+            }
+            Some(TfSpec::Points(tf)) => tf
+                .validate()
+                .map_err(|e| e.in_file(path, &format!("volumes[{i}].transfer_function")))?,
+            None => {}
+        }
+        if let Some([lo, hi]) = spec.window
+            && !(lo.is_finite() && hi.is_finite() && hi > lo)
+        {
+            return Err(Error::format(
+                path,
+                format!("volumes[{i}].window"),
+                "must be finite with lo < hi",
+            ));
+        }
+        if !(spec.density_scale.is_finite() && spec.density_scale >= 0.0) {
+            return Err(Error::format(
+                path,
+                format!("volumes[{i}].density_scale"),
+                "must be finite and non-negative",
+            ));
+        }
+    }
+    if let Some(cam) = &file.camera {
+        cam.validate().map_err(|e| e.in_file(path, ""))?;
+    }
+    file.light.validate().map_err(|e| e.in_file(path, ""))?;
+    file.settings.validate().map_err(|e| e.in_file(path, ""))?;
+    Ok(file)
+}
+
 fn load_spec(path: &Path, base: &Path, i: usize, spec: &VolumeSpec) -> Result<SceneVolume> {
     let file = base.join(&spec.path);
     let data = Arc::new(load_volume(&file)?);
