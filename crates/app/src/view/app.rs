@@ -43,6 +43,8 @@ pub struct ViewerApp {
     shot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
     shot_requested: bool,
     pending_shot_path: Option<PathBuf>,
+    /// Set by wgpu's device-lost callback; then nothing more is rendered.
+    device_lost: Arc<Mutex<Option<String>>>,
 }
 
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -55,6 +57,11 @@ impl ViewerApp {
     ) -> Self {
         let renderer = Renderer::new(&rs.device, &rs.queue);
         let timer = FrameTimer::new(&rs.device, &rs.queue);
+        let device_lost = Arc::new(Mutex::new(None));
+        let slot = device_lost.clone();
+        rs.device.set_device_lost_callback(move |reason, message| {
+            *slot.lock().unwrap() = Some(format!("{reason:?}: {message}"));
+        });
         ViewerApp {
             state,
             rs,
@@ -70,6 +77,7 @@ impl ViewerApp {
             shot: Arc::new(Mutex::new(None)),
             shot_requested: false,
             pending_shot_path: None,
+            device_lost,
         }
     }
 
@@ -176,6 +184,13 @@ impl ViewerApp {
     /// Renders when something changed: coarser while the user drags, full when still.
     fn render(&mut self, w: u32, h: u32) {
         if !self.state.dirty {
+            return;
+        }
+        if let Some(why) = self.device_lost.lock().unwrap().clone() {
+            self.state.error = Some(format!(
+                "the GPU device was lost ({why}); the scene is kept: save it and restart lumivol"
+            ));
+            self.state.dirty = false;
             return;
         }
         let mut scene = self.state.scene.clone();
