@@ -16,40 +16,11 @@ use std::fmt::Write as _;
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
-use lumivol_core::demo::{demo_scene, marschner_lobb};
-use lumivol_core::transfer::{ControlPoint, TransferFunction};
+use lumivol_core::demo::{demo_scene, marschner_lobb, tf_pairs};
+use lumivol_core::transfer::TransferFunction;
 use lumivol_core::volume::{VolumeData, Voxels};
 use lumivol_core::{Method, Scene, SceneVolume};
 use lumivol_render::{GpuContext, Renderer, TimeSource};
-
-/// A TF over `s`: zero below 0.3, `opacity` and scatter fraction `beta` above 0.36.
-fn tf(color: [f32; 3], opacity: f32, beta: f32) -> TransferFunction {
-    let p = |s, o| ControlPoint {
-        s,
-        color,
-        opacity: o,
-        scatter: beta,
-    };
-    TransferFunction::new(
-        vec![p(0.0, 0.0), p(0.3, 0.0), p(0.36, opacity), p(1.0, opacity)],
-        1.0,
-    )
-    .unwrap()
-}
-
-/// The four pairs: (label, TF of the first volume, TF of the second).
-fn tf_pairs() -> Vec<(&'static str, TransferFunction, TransferFunction)> {
-    let (warm, cool) = ([0.95, 0.8, 0.65], [0.6, 0.75, 0.95]);
-    let opaque = |c| tf(c, 1.0, 0.0);
-    let half = |c| tf(c, 0.5, 0.5);
-    let translucent = |c| tf(c, 0.05, 1.0);
-    vec![
-        ("T1 both opaque", opaque(warm), opaque(cool)),
-        ("T2 opaque + translucent", opaque(warm), translucent(cool)),
-        ("T3 both half scattering", half(warm), half(cool)),
-        ("T4 both translucent", translucent(warm), translucent(cool)),
-    ]
-}
 
 /// `n³` u8 voxels of `f` on `[−1,1]³` placed by `affine` (index → world mm).
 fn synthetic(name: &str, n: u32, affine: Mat4, f: impl Fn(Vec3) -> f32) -> Arc<VolumeData> {

@@ -6,6 +6,7 @@ mod compare_cmd;
 mod info_cmd;
 mod inputs;
 mod render_cmd;
+mod study_cmd;
 mod view;
 
 use std::process::ExitCode;
@@ -32,6 +33,8 @@ enum Command {
     Info(info_cmd::InfoArgs),
     /// Time Phong, L1 and L2 frames: one JSON line per method (GPU timestamps when available).
     Bench(bench_cmd::BenchArgs),
+    /// Speed against accuracy: every method and setting against path-traced ground truth.
+    Study(study_cmd::StudyArgs),
     /// Compare an EXR against a reference EXR: one JSON line of error measures.
     Compare(compare_cmd::CompareArgs),
 }
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Some(Command::Info(a)) => info_cmd::run(a),
         Some(Command::Compare(a)) => compare_cmd::run(a),
         Some(Command::Bench(a)) => bench_cmd::run(a),
+        Some(Command::Study(a)) => study_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

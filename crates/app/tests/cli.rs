@@ -224,3 +224,37 @@ fn render_and_bench_on_the_gpu() {
         assert!(j["ms_min"].as_f64().unwrap() <= j["ms_median"].as_f64().unwrap());
     }
 }
+
+/// The study's pipeline end to end, tiny (its figures are not checked: that is the
+/// full run's job): CSV with every method, a chart and a strip, and a cache hit on rerun.
+#[test]
+fn study_quick_runs_end_to_end() {
+    let d = temp("study");
+    let out = d.join("study");
+    let args = [
+        "study",
+        "--quick",
+        "--scenes",
+        "synthetic",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = lumivol(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    assert!(csv.starts_with("scene,method,step_mm"));
+    for m in [",phong,", ",l1,", ",l2,", ",path-1spp"] {
+        assert!(csv.contains(m), "{m} missing in\n{csv}");
+    }
+    for f in ["chart-synthetic.png", "strip-synthetic.png"] {
+        assert_eq!(&std::fs::read(out.join(f)).unwrap()[1..4], b"PNG", "{f}");
+    }
+    let cached = std::fs::read_dir(out.join("cache")).unwrap().count();
+    assert_eq!(cached, 4, "two ground truths, each mean and standard error");
+    assert!(lumivol(&args).status.success());
+    assert_eq!(
+        std::fs::read_dir(out.join("cache")).unwrap().count(),
+        4,
+        "rerun uses the cache"
+    );
+}

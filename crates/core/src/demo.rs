@@ -140,3 +140,35 @@ fn mni_scene() -> Result<Scene> {
     scene.light.direction = [0.3, -0.6, 0.75];
     Ok(scene)
 }
+
+/// A transfer function over `s`: zero below 0.3, `opacity` and scatter fraction `beta`
+/// above 0.36 (the benchmark's and study's building block).
+pub fn step_tf(color: [f32; 3], opacity: f32, beta: f32) -> TransferFunction {
+    let p = |s, o| ControlPoint {
+        s,
+        color,
+        opacity: o,
+        scatter: beta,
+    };
+    TransferFunction::new(
+        vec![p(0.0, 0.0), p(0.3, 0.0), p(0.36, opacity), p(1.0, opacity)],
+        1.0,
+    )
+    .expect("valid TF")
+}
+
+/// The paper's four transfer-function pairs for two volumes: T1 both opaque, T2 one
+/// opaque and one translucent, T3 both half opaque and half scattering (β = 0.5), T4 both
+/// translucent. Each entry: (label, TF of the first volume, TF of the second).
+pub fn tf_pairs() -> Vec<(&'static str, TransferFunction, TransferFunction)> {
+    let (warm, cool) = ([0.95, 0.8, 0.65], [0.6, 0.75, 0.95]);
+    let opaque = |c| step_tf(c, 1.0, 0.0);
+    let half = |c| step_tf(c, 0.5, 0.5);
+    let translucent = |c| step_tf(c, 0.05, 1.0);
+    vec![
+        ("T1 both opaque", opaque(warm), opaque(cool)),
+        ("T2 opaque + translucent", opaque(warm), translucent(cool)),
+        ("T3 both half scattering", half(warm), half(cool)),
+        ("T4 both translucent", translucent(warm), translucent(cool)),
+    ]
+}

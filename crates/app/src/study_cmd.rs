@@ -1,0 +1,456 @@
+//! `lumivol study`: every method and quality setting against converged ground truth,
+//! speed against accuracy — a CSV, charts with the Pareto front, and image strips.
+
+use std::collections::hash_map::DefaultHasher;
+use std::hash::{Hash, Hasher};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use lumivol_core::compare::compare;
+use lumivol_core::demo::{demo_scene, tf_pairs};
+use lumivol_core::load::load_volume;
+use lumivol_core::path::{PathSettings, render_path};
+use lumivol_core::prepared::PreparedScene;
+use lumivol_core::{Image, Method, Scene, SceneVolume};
+use lumivol_render::{GpuContext, Renderer};
+
+#[derive(Args, Debug)]
+pub struct StudyArgs {
+    /// Scenes: synthetic (demo pair), mni (MNI T1 + FA with T1–T4), ct (head CT, from
+    /// --data when present).
+    #[arg(long, default_value = "synthetic,mni,ct", value_delimiter = ',')]
+    scenes: Vec<String>,
+    /// Image size.
+    #[arg(long, default_value = "256x192", value_parser = crate::inputs::parse_size)]
+    size: (u32, u32),
+    /// Paths per pixel of the ground truths.
+    #[arg(long, default_value_t = 1024)]
+    gt_spp: u32,
+    /// Timed GPU frames per setting (median).
+    #[arg(long, default_value_t = 3)]
+    frames: u32,
+    /// Where the CSV, charts, strips and the ground-truth cache go.
+    #[arg(long, default_value = "target/study")]
+    out: PathBuf,
+    /// The shared data folder (for the CT).
+    #[arg(long, default_value = "../shared/data")]
+    data: PathBuf,
+    /// A tiny run (48×32, 16 spp, one step) that checks the pipeline end to end.
+    #[arg(long)]
+    quick: bool,
+    /// Ambient radiance for every scene (overrides the scenes' light.ambient); 0 isolates
+    /// the methods from their unshadowed ambient term.
+    #[arg(long)]
+    ambient: Option<f32>,
+}
+
+/// One measured point.
+struct Row {
+    scene: String,
+    method: String,
+    step_mm: f32,
+    shadow_step_mm: f32,
+    scatter_samples: u32,
+    ms: f64,
+    rel_ms: f64,
+    psnr_ms: f64,
+    rel_ss: f64,
+    psnr_ss: f64,
+}
+
+fn scenes(args: &StudyArgs) -> Result<Vec<(String, Scene)>> {
+    let mut out = Vec::new();
+    for name in &args.scenes {
+        match name.as_str() {
+            "synthetic" => out.push(("synthetic".to_string(), demo_scene("pair")?)),
+            "mni" => {
+                let base = demo_scene("mni")?;
+                for (label, a, b) in tf_pairs() {
+                    let mut s = base.clone();
+                    s.volumes[0].transfer_function = a;
+                    s.volumes[1].transfer_function = b;
+                    out.push((format!("mni-{}", &label[..2]), s));
+                }
+            }
+            "ct" => {
+                let p = args.data.join("ct/ct_cranium.nii.gz");
+                if p.exists() {
+                    let mut v = SceneVolume::new_auto(Arc::new(load_volume(&p)?));
+                    v.source = Some(p);
+                    out.push(("ct".to_string(), Scene::with_auto_camera(vec![v])));
+                } else {
+                    eprintln!("study: {} not found, skipping the CT scene", p.display());
+                }
+            }
+            other => anyhow::bail!("--scenes: unknown scene {other:?}; use synthetic, mni, ct"),
+        }
+    }
+    Ok(out)
+}
+
+/// A cache key for a ground truth: the scene's appearance, camera, light, settings, size,
+/// samples and depth.
+fn key(scene: &Scene, w: u32, h: u32, spp: u32, depth: u32) -> u64 {
+    let mut hs = DefaultHasher::new();
+    for v in &scene.volumes {
+        format!(
+            "{}{:?}{:?}{:?}{}{}",
+            v.name, v.data.dims, v.window, v.transfer_function, v.density_scale, v.visible
+        )
+        .hash(&mut hs);
+    }
+    format!(
+        "{:?}{:?}{:?}{w}{h}{spp}{depth}",
+        scene.camera, scene.light, scene.settings
+    )
+    .hash(&mut hs);
+    hs.finish()
+}
+
+/// The path-traced ground truth (cached), and its relative noise.
+fn ground_truth(
+    scene: &Scene,
+    name: &str,
+    depth: u32,
+    args: &StudyArgs,
+    spp: u32,
+) -> Result<(Image, f64)> {
+    let (w, h) = size(args);
+    let k = key(scene, w, h, spp, depth);
+    let dir = args.out.join("cache");
+    std::fs::create_dir_all(&dir)?;
+    let mean_path = dir.join(format!("{name}-depth{depth}-{k:016x}.exr"));
+    let err_path = dir.join(format!("{name}-depth{depth}-{k:016x}-stderr.exr"));
+    if mean_path.exists() && err_path.exists() {
+        let (m, e) = (Image::load_exr(&mean_path)?, Image::load_exr(&err_path)?);
+        let noise = rel_noise(&m, &e);
+        return Ok((m, noise));
+    }
+    let bar = ProgressBar::with_draw_target(Some(h as u64), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} rows, {eta} left").unwrap(),
+    );
+    bar.set_message(format!(
+        "ground truth {name}, depth {}",
+        if depth == 0 {
+            "∞".into()
+        } else {
+            depth.to_string()
+        }
+    ));
+    let r = render_path(
+        &PreparedScene::new(scene),
+        PathSettings {
+            spp,
+            max_depth: depth,
+        },
+        w,
+        h,
+        &|n| bar.set_position(n as u64),
+    );
+    bar.finish_and_clear();
+    r.mean.save(&mean_path)?;
+    r.std_err.save(&err_path)?;
+    let noise = rel_noise(&r.mean, &r.std_err);
+    Ok((r.mean, noise))
+}
+
+fn rel_noise(mean: &Image, err: &Image) -> f64 {
+    let (mut e2, mut m2) = (0.0f64, 0.0f64);
+    for (m, e) in mean.pixels.iter().zip(&err.pixels) {
+        for c in 0..3 {
+            e2 += (e[c] as f64).powi(2);
+            m2 += (m[c] as f64).powi(2);
+        }
+    }
+    (e2 / m2.max(1e-30)).sqrt()
+}
+
+fn size(args: &StudyArgs) -> (u32, u32) {
+    if args.quick { (48, 32) } else { args.size }
+}
+
+/// The quality sweep: (method, primary step, shadow step, scatter samples).
+fn sweep(quick: bool) -> Vec<(Method, f32, f32, u32)> {
+    let steps: &[f32] = if quick { &[1.0] } else { &[1.0, 0.5, 0.25] };
+    let mut v = Vec::new();
+    for &m in &Method::ALL {
+        for &s in steps {
+            let counts: &[u32] = if m == Method::L2 && !quick {
+                &[5, 15]
+            } else {
+                &[15]
+            };
+            for &n in counts {
+                v.push((m, s, 2.0 * s, n));
+            }
+        }
+    }
+    v
+}
+
+pub fn run(args: StudyArgs) -> Result<()> {
+    std::fs::create_dir_all(&args.out).with_context(|| format!("{}", args.out.display()))?;
+    let gt_spp = if args.quick { 16 } else { args.gt_spp };
+    let (w, h) = size(&args);
+    let ctx = GpuContext::new()?;
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let mut rows = Vec::new();
+    let mut summary = Vec::new();
+    for (name, mut scene) in scenes(&args)? {
+        if let Some(a) = args.ambient {
+            scene.light.ambient = [a; 3];
+        }
+        let (gt_ms, noise_ms) = ground_truth(&scene, &name, 0, &args, gt_spp)?;
+        let (gt_ss, noise_ss) = ground_truth(&scene, &name, 1, &args, gt_spp)?;
+        let mut defaults = Vec::new();
+        for (m, step, shadow, n) in sweep(args.quick) {
+            let mut s = scene.clone();
+            s.settings.step_mm = step;
+            s.settings.shadow_step_mm = shadow;
+            s.settings.max_scatter_samples = n;
+            renderer.set_scene(&s)?;
+            let (mut t, _) = renderer.time_frames(m, w, h, 1, args.frames.max(1))?;
+            t.sort_by(f64::total_cmp);
+            let img = renderer.render_image(m, w, h)?;
+            let (a, b) = (compare(&img, &gt_ms, true)?, compare(&img, &gt_ss, true)?);
+            rows.push(Row {
+                scene: name.clone(),
+                method: m.name().into(),
+                step_mm: step,
+                shadow_step_mm: shadow,
+                scatter_samples: n,
+                ms: t[t.len() / 2],
+                rel_ms: a.rel_rmse,
+                psnr_ms: a.psnr_db,
+                rel_ss: b.rel_rmse,
+                psnr_ss: b.psnr_db,
+            });
+            if step
+                == scene
+                    .settings
+                    .step_mm
+                    .max(if args.quick { 1.0 } else { 0.0 })
+                && n == 15
+            {
+                defaults.push(img);
+            }
+        }
+        // The path tracer itself at few samples: its error and CPU time.
+        for spp in [1u32, 4, 16] {
+            let start = Instant::now();
+            let r = render_path(
+                &PreparedScene::new(&scene),
+                PathSettings { spp, max_depth: 0 },
+                w,
+                h,
+                &|_| {},
+            );
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            let (a, b) = (
+                compare(&r.mean, &gt_ms, true)?,
+                compare(&r.mean, &gt_ss, true)?,
+            );
+            rows.push(Row {
+                scene: name.clone(),
+                method: format!("path-{spp}spp (cpu)"),
+                step_mm: 0.0,
+                shadow_step_mm: 0.0,
+                scatter_samples: 0,
+                ms,
+                rel_ms: a.rel_rmse,
+                psnr_ms: a.psnr_db,
+                rel_ss: b.rel_rmse,
+                psnr_ss: b.psnr_db,
+            });
+        }
+        if defaults.len() == 3 {
+            strip(
+                &gt_ms,
+                &defaults,
+                &args.out.join(format!("strip-{name}.png")),
+            )?;
+        }
+        chart(&rows, &name, &args.out.join(format!("chart-{name}.png")))?;
+        summary.push(format!(
+            "{name}: ground-truth noise {:.2} % (multiple), {:.2} % (single)",
+            100.0 * noise_ms,
+            100.0 * noise_ss
+        ));
+        summary.push(equal_error(&rows, &name));
+    }
+    write_csv(&rows, &args.out.join("study.csv"))?;
+    for s in summary {
+        println!("{s}");
+    }
+    println!("wrote {}", args.out.join("study.csv").display());
+    Ok(())
+}
+
+/// How many path-tracer samples reach L2's error at its default setting (step 0.5 mm, 15
+/// scatter samples), from the 16-spp point and error ∝ 1/√spp, and the time ratio.
+fn equal_error(rows: &[Row], scene: &str) -> String {
+    let l2 = rows.iter().find(|r| {
+        r.scene == scene
+            && r.method == "l2"
+            && r.scatter_samples == 15
+            && (r.step_mm - 0.5).abs() < 1e-6
+    });
+    let p16 = rows
+        .iter()
+        .find(|r| r.scene == scene && r.method.starts_with("path-16spp"));
+    match (l2, p16) {
+        (Some(l2), Some(p)) if l2.rel_ms > 0.0 => {
+            let spp = 16.0 * (p.rel_ms / l2.rel_ms).powi(2);
+            let ms = p.ms * spp / 16.0;
+            format!(
+                "{scene}: L2 (default) relRMSE {:.1} % in {:.1} ms (GPU); the path tracer reaches it at about {spp:.1} spp, {ms:.1} ms (CPU): L2 time / path time = {:.2}",
+                100.0 * l2.rel_ms,
+                l2.ms,
+                l2.ms / ms
+            )
+        }
+        _ => format!("{scene}: no equal-error figure (needs the default-setting L2 row)"),
+    }
+}
+
+fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
+    let mut s = String::from(
+        "scene,method,step_mm,shadow_step_mm,scatter_samples,ms,relrmse_multiple,psnr_multiple_db,relrmse_single,psnr_single_db\n",
+    );
+    for r in rows {
+        s += &format!(
+            "{},{},{},{},{},{:.3},{:.5},{:.2},{:.5},{:.2}\n",
+            r.scene,
+            r.method,
+            r.step_mm,
+            r.shadow_step_mm,
+            r.scatter_samples,
+            r.ms,
+            r.rel_ms,
+            r.psnr_ms,
+            r.rel_ss,
+            r.psnr_ss
+        );
+    }
+    std::fs::write(path, s).with_context(|| format!("{}", path.display()))
+}
+
+/// Ground truth, Phong, L1, L2 at default settings and 4 × |L2 − truth|, side by side.
+fn strip(gt: &Image, imgs: &[Image], path: &Path) -> Result<()> {
+    let (w, h) = (gt.width, gt.height);
+    let mut diff = Image::new(w, h);
+    for (d, (a, b)) in diff
+        .pixels
+        .iter_mut()
+        .zip(imgs[2].pixels.iter().zip(&gt.pixels))
+    {
+        let e = (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f32::max) * 4.0;
+        *d = [e, e, e, 1.0];
+    }
+    let all: Vec<&Image> = std::iter::once(gt)
+        .chain(imgs.iter())
+        .chain(std::iter::once(&diff))
+        .collect();
+    let mut out = Image::new(w * all.len() as u32, h);
+    for (k, img) in all.iter().enumerate() {
+        for y in 0..h {
+            for x in 0..w {
+                out.pixels[(y * out.width + k as u32 * w + x) as usize] = img.get(x, y);
+            }
+        }
+    }
+    Ok(out.save(path)?)
+}
+
+/// Error (relRMSE against multiple scattering) over frame time, log–log, one colour per
+/// method, and the Pareto front of all points.
+fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
+    use plotters::prelude::*;
+    static FONT: std::sync::Once = std::sync::Once::new();
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        );
+    });
+    let pts: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.scene == scene && r.rel_ms.is_finite() && r.rel_ms > 0.0)
+        .collect();
+    if pts.is_empty() {
+        return Ok(());
+    }
+    let (tmin, tmax) = pts
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(r.ms), b.max(r.ms)));
+    let (emin, emax) = pts.iter().fold((f64::MAX, 0.0f64), |(a, b), r| {
+        (a.min(r.rel_ms), b.max(r.rel_ms))
+    });
+    let root = BitMapBackend::new(path, (720, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut c = ChartBuilder::on(&root)
+        .caption(
+            format!("{scene}: error against multiple-scattering ground truth"),
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(
+            (tmin * 0.7..tmax * 1.4).log_scale(),
+            (emin * 0.7..emax * 1.4).log_scale(),
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    c.configure_mesh()
+        .y_labels(10)
+        .y_label_formatter(&|v| format!("{:.0} %", 100.0 * v))
+        .x_desc("frame time, ms (GPU for Phong/L1/L2, CPU for the path tracer)")
+        .y_desc("relRMSE")
+        .draw()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let colour = |m: &str| match m {
+        "phong" => RGBColor(80, 120, 200),
+        "l1" => RGBColor(60, 160, 80),
+        "l2" => RGBColor(220, 90, 40),
+        _ => RGBColor(120, 120, 120),
+    };
+    for m in ["phong", "l1", "l2", "path"] {
+        let series: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|r| r.method.starts_with(m))
+            .map(|r| (r.ms, r.rel_ms))
+            .collect();
+        let col = colour(m);
+        c.draw_series(series.iter().map(|&p| Circle::new(p, 5, col.filled())))
+            .map_err(|e| anyhow::anyhow!("{e}"))?
+            .label(m)
+            .legend(move |(x, y)| Circle::new((x, y), 5, col.filled()));
+    }
+    let mut sorted: Vec<(f64, f64)> = pts.iter().map(|r| (r.ms, r.rel_ms)).collect();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut front = Vec::new();
+    let mut best = f64::MAX;
+    for p in sorted {
+        if p.1 < best {
+            best = p.1;
+            front.push(p);
+        }
+    }
+    c.draw_series(LineSeries::new(front, BLACK.stroke_width(1)))
+        .map_err(|e| anyhow::anyhow!("{e}"))?
+        .label("Pareto front")
+        .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK));
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(())
+}
