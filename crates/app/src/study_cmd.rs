@@ -367,7 +367,7 @@ fn strip(gt: &Image, imgs: &[Image], path: &Path) -> Result<()> {
     Ok(out.save(path)?)
 }
 
-/// Error (relRMSE against multiple scattering) over frame time, log–log, one colour per
+/// Error (relRMSE against multiple scattering) over frame time (log), one colour per
 /// method, and the Pareto front of all points.
 fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
     use plotters::prelude::*;
@@ -389,9 +389,7 @@ fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
     let (tmin, tmax) = pts
         .iter()
         .fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(r.ms), b.max(r.ms)));
-    let (emin, emax) = pts.iter().fold((f64::MAX, 0.0f64), |(a, b), r| {
-        (a.min(r.rel_ms), b.max(r.rel_ms))
-    });
+    let emax = pts.iter().fold(0.0f64, |b, r| b.max(r.rel_ms));
     let root = BitMapBackend::new(path, (720, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut c = ChartBuilder::on(&root)
@@ -402,10 +400,7 @@ fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
         .margin(10)
         .x_label_area_size(36)
         .y_label_area_size(56)
-        .build_cartesian_2d(
-            (tmin * 0.7..tmax * 1.4).log_scale(),
-            (emin * 0.7..emax * 1.4).log_scale(),
-        )
+        .build_cartesian_2d((tmin * 0.7..tmax * 1.4).log_scale(), 0.0..emax * 1.1)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     c.configure_mesh()
         .y_labels(10)
@@ -447,6 +442,7 @@ fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
         .label("Pareto front")
         .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK));
     c.configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()
