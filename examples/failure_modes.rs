@@ -136,18 +136,6 @@ fn cases() -> Vec<(&'static str, &'static str, Scene)> {
     ]
 }
 
-fn strip(images: &[&Image]) -> Image {
-    let mut out = Image::new(W * images.len() as u32, H);
-    for (k, img) in images.iter().enumerate() {
-        for y in 0..H {
-            for x in 0..W {
-                out.pixels[(y * out.width + k as u32 * W + x) as usize] = img.get(x, y);
-            }
-        }
-    }
-    out
-}
-
 fn main() {
     let spp: u32 = std::env::args()
         .nth(1)
@@ -179,16 +167,8 @@ fn main() {
             );
             (e2 / m2.max(1e-30)).sqrt()
         };
-        let mut diff = Image::new(W, H);
-        for (d, (a, b)) in diff
-            .pixels
-            .iter_mut()
-            .zip(imgs[2].pixels.iter().zip(&gt.mean.pixels))
-        {
-            let e = (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f32::max) * 4.0;
-            *d = [e, e, e, 1.0];
-        }
-        strip(&[&gt.mean, &imgs[0], &imgs[1], &imgs[2], &diff])
+        let diff = imgs[2].error_map(&gt.mean, 4.0);
+        Image::hstack(&[&gt.mean, &imgs[0], &imgs[1], &imgs[2], &diff])
             .save(&dir.join(format!("{name}.png")))
             .unwrap();
         println!(

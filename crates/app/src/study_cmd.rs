@@ -174,6 +174,12 @@ fn size(args: &StudyArgs) -> (u32, u32) {
     if args.quick { (48, 32) } else { args.size }
 }
 
+/// The primary step (mm) whose images go into the strip: the default (0.5 mm), or the
+/// only step of a quick run.
+fn strip_step(quick: bool) -> f32 {
+    if quick { 1.0 } else { 0.5 }
+}
+
 /// The quality sweep: (method, primary step, shadow step, scatter samples).
 fn sweep(quick: bool) -> Vec<(Method, f32, f32, u32)> {
     let steps: &[f32] = if quick { &[1.0] } else { &[1.0, 0.5, 0.25] };
@@ -230,13 +236,7 @@ pub fn run(args: StudyArgs) -> Result<()> {
                 rel_ss: b.rel_rmse,
                 psnr_ss: b.psnr_db,
             });
-            if step
-                == scene
-                    .settings
-                    .step_mm
-                    .max(if args.quick { 1.0 } else { 0.0 })
-                && n == 15
-            {
+            if step == strip_step(args.quick) && n == 15 {
                 defaults.push(img);
             }
         }
@@ -298,7 +298,7 @@ fn equal_error(rows: &[Row], scene: &str) -> String {
         r.scene == scene
             && r.method == "l2"
             && r.scatter_samples == 15
-            && (r.step_mm - 0.5).abs() < 1e-6
+            && r.step_mm == strip_step(false)
     });
     let p16 = rows
         .iter()
@@ -342,29 +342,12 @@ fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
 
 /// Ground truth, Phong, L1, L2 at default settings and 4 × |L2 − truth|, side by side.
 fn strip(gt: &Image, imgs: &[Image], path: &Path) -> Result<()> {
-    let (w, h) = (gt.width, gt.height);
-    let mut diff = Image::new(w, h);
-    for (d, (a, b)) in diff
-        .pixels
-        .iter_mut()
-        .zip(imgs[2].pixels.iter().zip(&gt.pixels))
-    {
-        let e = (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f32::max) * 4.0;
-        *d = [e, e, e, 1.0];
-    }
+    let diff = imgs[2].error_map(gt, 4.0);
     let all: Vec<&Image> = std::iter::once(gt)
         .chain(imgs.iter())
         .chain(std::iter::once(&diff))
         .collect();
-    let mut out = Image::new(w * all.len() as u32, h);
-    for (k, img) in all.iter().enumerate() {
-        for y in 0..h {
-            for x in 0..w {
-                out.pixels[(y * out.width + k as u32 * w + x) as usize] = img.get(x, y);
-            }
-        }
-    }
-    Ok(out.save(path)?)
+    Ok(Image::hstack(&all).save(path)?)
 }
 
 /// Error (relRMSE against multiple scattering) over frame time (log), one colour per

@@ -120,6 +120,39 @@ impl Image {
     }
 }
 
+impl Image {
+    /// The images side by side, left to right (all must share this one's height).
+    pub fn hstack(images: &[&Image]) -> Image {
+        let h = images.first().map_or(0, |i| i.height);
+        let mut out = Image::new(images.iter().map(|i| i.width).sum(), h);
+        let mut x0 = 0;
+        for img in images {
+            for y in 0..h.min(img.height) {
+                for x in 0..img.width {
+                    out.pixels[(y * out.width + x0 + x) as usize] = img.get(x, y);
+                }
+            }
+            x0 += img.width;
+        }
+        out
+    }
+
+    /// A grey image of `gain · max_c |self − reference|` per pixel (opaque), for strips
+    /// that show where a method goes wrong.
+    pub fn error_map(&self, reference: &Image, gain: f32) -> Image {
+        let mut out = Image::new(self.width, self.height);
+        for (d, (a, b)) in out
+            .pixels
+            .iter_mut()
+            .zip(self.pixels.iter().zip(&reference.pixels))
+        {
+            let e = (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f32::max) * gain;
+            *d = [e, e, e, 1.0];
+        }
+        out
+    }
+}
+
 fn extension(path: &Path) -> String {
     path.extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())

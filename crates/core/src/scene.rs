@@ -77,28 +77,36 @@ impl SceneVolume {
         v
     }
 
-    /// Checks window and density; errors name `volumes[index]`.
+    /// Checks window, density and transfer function; errors name `volumes[index]`.
     pub fn validate(&self, index: usize) -> Result<()> {
-        let [lo, hi] = self.window;
-        if !(lo.is_finite() && hi.is_finite() && hi > lo) {
-            return Err(Error::invalid(
-                format!("volumes[{index}].window"),
-                format!("must be two finite values with lo < hi, got [{lo}, {hi}]"),
-            ));
-        }
-        if !(self.density_scale.is_finite() && self.density_scale >= 0.0) {
-            return Err(Error::invalid(
-                format!("volumes[{index}].density_scale"),
-                format!(
-                    "must be finite and non-negative, got {}",
-                    self.density_scale
-                ),
-            ));
-        }
+        check_window(index, self.window)?;
+        check_density(index, self.density_scale)?;
         self.transfer_function
             .validate()
             .map_err(|e| prefix(e, &format!("volumes[{index}].transfer_function")))
     }
+}
+
+/// A window must be two finite values with `lo < hi`; the error names `volumes[index].window`.
+pub fn check_window(index: usize, [lo, hi]: [f32; 2]) -> Result<()> {
+    if lo.is_finite() && hi.is_finite() && hi > lo {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        format!("volumes[{index}].window"),
+        format!("must be two finite values with lo < hi, got [{lo}, {hi}]"),
+    ))
+}
+
+/// A density scale must be finite and non-negative.
+pub fn check_density(index: usize, d: f32) -> Result<()> {
+    if d.is_finite() && d >= 0.0 {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        format!("volumes[{index}].density_scale"),
+        format!("must be finite and non-negative, got {d}"),
+    ))
 }
 
 fn prefix(e: Error, p: &str) -> Error {

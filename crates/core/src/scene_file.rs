@@ -27,7 +27,7 @@ use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::light::Light;
 use crate::load::{load_volume, volume_name};
-use crate::scene::{Scene, SceneVolume};
+use crate::scene::{Scene, SceneVolume, check_density, check_window};
 use crate::settings::RenderSettings;
 use crate::transfer::TransferFunction;
 
@@ -137,22 +137,10 @@ pub fn check_scene_text(path: &Path, text: &str) -> Result<SceneFile> {
                 .map_err(|e| e.in_file(path, &format!("volumes[{i}].transfer_function")))?,
             None => {}
         }
-        if let Some([lo, hi]) = spec.window
-            && !(lo.is_finite() && hi.is_finite() && hi > lo)
-        {
-            return Err(Error::format(
-                path,
-                format!("volumes[{i}].window"),
-                "must be finite with lo < hi",
-            ));
+        if let Some(w) = spec.window {
+            check_window(i, w).map_err(|e| e.in_file(path, ""))?;
         }
-        if !(spec.density_scale.is_finite() && spec.density_scale >= 0.0) {
-            return Err(Error::format(
-                path,
-                format!("volumes[{i}].density_scale"),
-                "must be finite and non-negative",
-            ));
-        }
+        check_density(i, spec.density_scale).map_err(|e| e.in_file(path, ""))?;
     }
     if let Some(cam) = &file.camera {
         cam.validate().map_err(|e| e.in_file(path, ""))?;
