@@ -100,8 +100,26 @@ fn main() {
         ctx.adapter_name()
     )
     .unwrap();
-    writeln!(table, "| scene | TF pair | size | Phong ms | L1 ms | L2 ms | Phong fps | L1 fps | L2 fps | L1/Phong | L2/Phong |").unwrap();
-    writeln!(table, "|---|---|---|---|---|---|---|---|---|---|---|").unwrap();
+    // One column of times, fps and ratio to Phong per method in Method::ALL.
+    let names: Vec<&str> = Method::ALL.iter().map(|m| m.label()).collect();
+    let cols = |suffix: &str| {
+        names
+            .iter()
+            .map(|n| format!(" {n} {suffix} |"))
+            .collect::<String>()
+    };
+    writeln!(
+        table,
+        "| scene | TF pair | size |{}{}{}",
+        cols("ms"),
+        cols("fps"),
+        names[1..]
+            .iter()
+            .map(|n| format!(" {n}/Phong |"))
+            .collect::<String>()
+    )
+    .unwrap();
+    writeln!(table, "|---|---|---|{}", "---|".repeat(3 * names.len() - 1)).unwrap();
     let mut source = TimeSource::Wall;
     for (name, vols, windows) in &scenes {
         for (label, a, b) in tf_pairs() {
@@ -110,24 +128,23 @@ fn main() {
                 .unwrap();
             for &(w, h) in sizes {
                 let mut ms = Vec::new();
-                for m in Method::ALL {
+                for &m in Method::ALL {
                     let (t, s) = renderer.time_frames(m, w, h, 1, frames).unwrap();
                     source = s;
                     let mut t = t;
                     t.sort_by(f64::total_cmp);
                     ms.push(t[t.len() / 2]);
                 }
-                let row = format!(
-                    "| {name} | {label} | {w}×{h} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} |",
-                    ms[0],
-                    ms[1],
-                    ms[2],
-                    1e3 / ms[0],
-                    1e3 / ms[1],
-                    1e3 / ms[2],
-                    ms[1] / ms[0],
-                    ms[2] / ms[0]
-                );
+                let mut row = format!("| {name} | {label} | {w}×{h} |");
+                row += &ms.iter().map(|t| format!(" {t:.1} |")).collect::<String>();
+                row += &ms
+                    .iter()
+                    .map(|t| format!(" {:.1} |", 1e3 / t))
+                    .collect::<String>();
+                row += &ms[1..]
+                    .iter()
+                    .map(|t| format!(" {:.2} |", t / ms[0]))
+                    .collect::<String>();
                 println!("{row}");
                 writeln!(table, "{row}").unwrap();
             }

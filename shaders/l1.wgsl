@@ -1,16 +1,27 @@
-// Shadow rays through all volumes (single scattering). One thread per pixel.
+// L1: shadow rays through all volumes and an occluded ambient (single scattering).
+// One thread per pixel. Twin: lumivol_core::l1.
+#import constants
 #import bindings
 #import math
 #import phase
 #import shading
 #import march
+#import shadow
 #import volume
 #import loops
 #import output
 
-const METHOD: u32 = METHOD_L1;
+fn light_sample(x: vec3f, sigma: f32) -> LightSample {
+    let tau = shadow_depth(x, scene.light_dir, sigma, TAU_OPAQUE);
+    return LightSample(transmittance(tau), tau, ambient_occlusion(x));
+}
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3u) {
     march_pixel(id.xy);
+}
+
+#per_volume
+fn source_SLOT(x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
+    return shade_sample(vs, to_eye, light);
 }

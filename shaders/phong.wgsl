@@ -1,16 +1,25 @@
-// Local shading, no shadows. One thread per pixel.
+// Phong: local shading, no shadows. One thread per pixel. Twin: lumivol_core::phong.
+#import constants
 #import bindings
 #import math
 #import phase
 #import shading
 #import march
+#import shadow
 #import volume
 #import loops
 #import output
 
-const METHOD: u32 = METHOD_PHONG;
+fn light_sample(x: vec3f, sigma: f32) -> LightSample {
+    return LightSample(1.0, 0.0, 1.0);
+}
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3u) {
     march_pixel(id.xy);
+}
+
+#per_volume
+fn source_SLOT(x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
+    return shade_sample(vs, to_eye, light);
 }

@@ -77,7 +77,7 @@ fn gpu_equals_cpu_for_every_method() {
     for (name, scene) in scenes() {
         renderer.set_scene(&scene).unwrap();
         let prepared = PreparedScene::new(&scene);
-        for method in Method::ALL {
+        for &method in Method::ALL {
             let gpu = renderer.render_image(method, w, h).unwrap();
             let cpu = render(&prepared, method, w, h, &|_| {});
             let c = compare(&gpu, &cpu, true).unwrap();
@@ -165,7 +165,7 @@ fn random_scenes_gpu_equals_cpu() {
         renderer.set_scene(&scene).unwrap();
         let prepared = PreparedScene::new(&scene);
         let bound = random_scene::radiance_bound(&scene) as f64;
-        for m in Method::ALL {
+        for &m in Method::ALL {
             let gpu = renderer.render_image(m, 16, 12).unwrap();
             let cpu = render(&prepared, m, 16, 12, &|_| {});
             let c = compare(&gpu, &cpu, true).unwrap();

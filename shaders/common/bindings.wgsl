@@ -5,16 +5,9 @@
 // Also the small types every kernel shares.
 // Layouts match `lumivol_render::gpu_types` byte for byte.
 
-const MAX_VOLUMES: u32 = 8u;
-const LUT_SIZE: u32 = 256u;
-const MAX_SCATTER_SAMPLES: u32 = 15u;
-const BRICK: f32 = 8.0;
-const GRADIENT_EPS: f32 = 1e-6;
+// MAX_VOLUMES, LUT_SIZE, MAX_SCATTER_SAMPLES, BRICK, GRADIENT_EPS and the other shared
+// constants are generated from lumivol-core's values (module `constants`).
 const BIG: f32 = 3.0e38;
-
-const METHOD_PHONG: u32 = 0u;
-const METHOD_L1: u32 = 1u;
-const METHOD_L2: u32 = 2u;
 
 struct Scene {
     cam_origin: vec3f,
@@ -91,10 +84,27 @@ struct VolumeSample {
     valid: bool,
 }
 
-// What sample_point gathers over the volumes at one point: total extinction, the
-// extinction-weighted source, and the shadow-ray transmittance (< 0 until cast).
+// What sample_point gives for one step: its total extinction, the radiance it emits
+// towards the eye (before the view transmittance in front of it) and its length (mm).
 struct PointSample {
     sigma: f32,
-    source: vec3f,
-    t_light: f32,
+    emitted: vec3f,
+    length: f32,
+    // The half-space ratio later steps fall back on (march::shade_step's carry).
+    carry: f32,
+}
+
+// A method's light at a step's front. Twin: lumivol_core::march::LightSample.
+struct LightSample {
+    transmittance: f32,
+    optical_depth: f32,
+    occlusion: f32,
+}
+
+// One volume's source per unit extinction. Twin: lumivol_core::march::Source.
+struct Source {
+    light: vec3f,
+    ms: vec3f,
+    ms_rate: vec3f,
+    ambient: vec3f,
 }

@@ -1,69 +1,75 @@
-// The front-to-back march over all volumes with the Phong, L1 or L2 source term: the
-// parts that do not read a particular volume. Twin: lumivol_core::march (and
-// march::shadow_transmittance). The kernel file defines `const METHOD: u32`; the
-// loops over volumes (union_interval, last_exit, extinction_at, sample_point) are
-// generated per volume count by the composer, as is empty_skip.
+// The front-to-back march shared by every method: sample placement, the step's front,
+// the in-step light attenuation and compositing. Twin: lumivol_core::march. The kernel
+// file supplies light_sample and the per-volume source; sample_point (the loop
+// over volumes) is generated per volume count by the composer, as are the other loops.
 
-fn shade_sample(vs: VolumeSample, to_eye: vec3f, t_light: f32) -> vec3f {
+fn shade_sample(vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
     let n = facing_normal(vs.gradient, to_eye);
     let p = phase_split(vs.surfaceness, vs.material.scatter);
     let r = shade_response(n, to_eye, scene.light_dir, p, scene.hg_g, scene.specular, scene.shininess);
-    return vs.material.albedo * (scene.irradiance * (t_light * r) + scene.ambient);
+    var s: Source;
+    s.light = vs.material.albedo * scene.irradiance * (light.transmittance * r);
+    s.ms = vec3f(0.0);
+    s.ms_rate = vec3f(0.0);
+    s.ambient = vs.material.albedo * scene.ambient * light.occlusion;
+    return s;
 }
 
-fn scatter_count(max_samples: u32, surface: f32) -> u32 {
-    return min(u32(ceil(f32(max_samples) * (1.0 - surface))), max_samples);
-}
-
-// L_k of one scatter sample `sk` at distance r (mm) from the sample `vs`, before its
-// weight: albedo · two-point transmittance · HG at the paper's gradient angle.
-fn scatter_contribution(vs: VolumeSample, g_hat: vec3f, has_g: bool, sk: VolumeSample, r: f32, g: f32) -> vec3f {
-    let gk = length(sk.gradient);
-    var c = 0.0;
-    if has_g && gk > GRADIENT_EPS {
-        c = clamp(1.0 - dot(g_hat, sk.gradient / gk), -1.0, 1.0);
+fn step_front(origin: vec3f, dir: vec3f, front_min: f32, t: f32, sigma: f32, sigma_prev: f32) -> f32 {
+    if sigma * (t - front_min) <= THICK_STEP_TAU || sigma_prev >= 0.5 * sigma {
+        return front_min;
     }
-    let atten = exp(-0.5 * (vs.material.sigma + sk.material.sigma) * r);
-    return sk.material.albedo * atten * hg_phase(c, g);
-}
-
-fn shadow_transmittance(x: vec3f, to_light: vec3f) -> f32 {
-    let t_exit = last_exit(x, to_light);
-    if t_exit <= 0.0 {
-        return 1.0;
-    }
-    let n = u32(max(ceil(t_exit / scene.shadow_step_mm), 1.0));
-    let dt = t_exit / f32(n);
-    let tau_max = -log(max(scene.early_termination, 1e-30));
-    var tau = 0.0;
-    var i = 0u;
-    while i < n {
-        let s = (f32(i) + 0.5) * dt;
-        let xi = x + s * to_light;
-        let sigma = extinction_at(xi);
-        tau += sigma * dt;
-        if tau > tau_max {
-            return 0.0;
+    var lo = front_min;
+    var hi = t;
+    for (var i = 0u; i < ENTRY_MAX_BISECTIONS; i++) {
+        if (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
+            break;
         }
-        if sigma == 0.0 && scene.empty_space_skipping != 0u {
-            i = next_sample(i, 0.0, s + empty_skip(xi, to_light), t_exit, 0.5, dt);
+        let mid = 0.5 * (lo + hi);
+        if extinction_at(origin + mid * dir) >= 0.5 * sigma {
+            hi = mid;
         } else {
-            i += 1u;
+            lo = mid;
         }
     }
-    return exp(-tau);
+    return 0.5 * (lo + hi);
 }
 
-// The light transmittance at x, cast once per point by the first volume with matter.
-fn light_at(x: vec3f, ps: ptr<function, PointSample>) -> f32 {
-    if (*ps).t_light < 0.0 {
-        if METHOD == METHOD_PHONG {
-            (*ps).t_light = 1.0;
-        } else {
-            (*ps).t_light = shadow_transmittance(x, scene.light_dir);
-        }
+// The half-space ratio, or -1 without a usable gradient (Rust: None).
+fn surface_ratio(vs: VolumeSample, dir: vec3f, to_light: vec3f) -> f32 {
+    let len = length(vs.gradient);
+    if len <= GRADIENT_EPS {
+        return -1.0;
     }
-    return (*ps).t_light;
+    let n = -vs.gradient / len;
+    let into = -dot(dir, n);
+    return select(min(into / max(dot(n, to_light), GRAZING_COSINE), MAX_RATE_RATIO), 0.0, into <= 0.0);
+}
+
+fn in_step_rate(vs: VolumeSample, dir: vec3f, to_light: vec3f, sigma: f32, fallback: f32) -> f32 {
+    let m = vs.surfaceness;
+    var r = surface_ratio(vs, dir, to_light);
+    if r < 0.0 {
+        r = fallback;
+    }
+    return max(sigma * (m * r + (1.0 - m) * fallback), 0.0);
+}
+
+// The volume with the larger extinction of two samples (an invalid one never wins).
+fn dominant(a: VolumeSample, b: VolumeSample) -> VolumeSample {
+    if b.valid && (!a.valid || b.material.sigma > a.material.sigma) {
+        return b;
+    }
+    return a;
+}
+
+fn emit(vs: VolumeSample, s: Source, sigma: f32, rate: f32, length: f32) -> vec3f {
+    let ms_share = vec3f(
+        step_integral(max(sigma + s.ms_rate.x * rate, 0.0), length),
+        step_integral(max(sigma + s.ms_rate.y * rate, 0.0), length),
+        step_integral(max(sigma + s.ms_rate.z * rate, 0.0), length),
+    );
+    return vs.material.sigma * (s.light * step_integral(max(sigma + rate, 0.0), length) + s.ms * ms_share + s.ambient * step_integral(sigma, length));
 }
 
 struct Accum {
@@ -71,13 +77,12 @@ struct Accum {
     transmittance: f32,
 }
 
-fn composite(acc: ptr<function, Accum>, sigma: f32, source: vec3f, step: f32) {
+fn composite(acc: ptr<function, Accum>, sigma: f32, emitted: vec3f, length: f32) {
     if sigma <= 0.0 {
         return;
     }
-    let alpha = 1.0 - exp(-sigma * step);
-    (*acc).radiance += (*acc).transmittance * alpha * source / sigma;
-    (*acc).transmittance *= 1.0 - alpha;
+    (*acc).radiance += (*acc).transmittance * emitted;
+    (*acc).transmittance *= exp(-sigma * length);
 }
 
 fn march_ray(origin: vec3f, dir: vec3f, jitter: f32) -> vec4f {
@@ -86,23 +91,25 @@ fn march_ray(origin: vec3f, dir: vec3f, jitter: f32) -> vec4f {
         return vec4f(0.0);
     }
     let step = scene.step_mm;
-    let to_eye = -dir;
     var acc = Accum(vec3f(0.0), 1.0);
+    var sigma_prev = 0.0;
+    var carry = -dot(dir, scene.light_dir);
     var k = 0u;
     loop {
         let t = span.x + (f32(k) + jitter) * step;
         if t > span.y || acc.transmittance < scene.early_termination {
             break;
         }
-        let x = origin + t * dir;
-        let ps = sample_point(x, to_eye);
-        composite(&acc, ps.sigma, ps.source, step);
+        let ps = sample_point(origin, dir, t, max(t - step, span.x), sigma_prev, carry);
+        carry = ps.carry;
+        composite(&acc, ps.sigma, ps.emitted, ps.length);
         // Only an empty sample asks how far the emptiness reaches.
         if ps.sigma == 0.0 && scene.empty_space_skipping != 0u {
-            k = next_sample(k, span.x, t + empty_skip(x, dir), span.y, jitter, step);
+            k = next_sample(k, span.x, t + empty_skip(origin + t * dir, dir), span.y, jitter, step);
         } else {
             k += 1u;
         }
+        sigma_prev = ps.sigma;
     }
     return vec4f(acc.radiance, 1.0 - acc.transmittance);
 }

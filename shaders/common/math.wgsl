@@ -94,3 +94,12 @@ fn linear_to_srgb(v: f32) -> f32 {
     let c = clamp(v, 0.0, 1.0);
     return select(1.055 * pow(c, 1.0 / 2.4) - 0.055, 12.92 * c, c <= 0.0031308);
 }
+
+// (1 - exp(-x L)) / x, and L as x -> 0. Twin: lumivol_core::math::step_integral.
+fn step_integral(x: f32, length: f32) -> f32 {
+    let xl = x * length;
+    if abs(xl) < 1e-4 {
+        return length * (1.0 - 0.5 * xl);
+    }
+    return (1.0 - exp(-xl)) / x;
+}

@@ -8,9 +8,8 @@
 // Each function is the twin of the same-named function in lumivol_core (without the
 // `_SLOT` suffix): prepared::{to_index, sample_s}, transfer::classify,
 // majorant::MajorantGrid::lookup, gradient::{gradient_index, gradient_world},
-// traversal::{ray_box, empty_distance, volume_extinction}, march::{sample_volume,
-// scatter_l2} and the
-// per-volume body of march::sample_point.
+// traversal::{ray_box, empty_distance, volume_extinction} and
+// sample::{sample_volume, regradient}.
 
 // Trilinear, clamped to the edge; texel centres at integer index coordinates.
 fn fetch_SLOT(p: vec3f) -> f32 {
@@ -89,53 +88,13 @@ fn sample_volume_SLOT(x: vec3f) -> VolumeSample {
     if vs.material.sigma <= 0.0 {
         return vs;
     }
-    vs.gradient = gradient_world_SLOT(p);
-    vs.surfaceness = surfaceness(length(vs.gradient), scene.surface_gradient);
     vs.valid = true;
+    regradient_SLOT(x, &vs);
     return vs;
 }
 
-fn scatter_l2_SLOT(x: vec3f, vs: VolumeSample, n: u32) -> vec3f {
-    if n == 0u {
-        return vec3f(0.0);
-    }
-    let g_len = length(vs.gradient);
-    let has_g = g_len > GRADIENT_EPS;
-    let g_hat = select(vec3f(0.0), vs.gradient / g_len, has_g);
-    let axis = select(scene.light_dir, -g_hat, has_g);
-    let tb = orthonormal_basis(axis);
-    var sum = vec3f(0.0);
-    var weight = 0.0;
-    for (var k = 0u; k < n; k++) {
-        let sp = scene.pattern[k];
-        let o = sp.xyz * scene.scatter_radius_mm;
-        let sk = sample_volume_SLOT(x + o.x * tb[0] + o.y * tb[1] + o.z * axis);
-        if sk.valid {
-            let w = sp.w * (0.25 + sk.surfaceness);
-            sum += w * scatter_contribution(vs, g_hat, has_g, sk, length(o), scene.hg_g);
-            weight += w;
-        } else {
-            weight += 0.25 * sp.w;
-        }
-    }
-    return sum / weight;
-}
-
-// This volume's part of sample_point.
-fn accumulate_SLOT(x: vec3f, to_eye: vec3f, ps: ptr<function, PointSample>) {
-    let vs = sample_volume_SLOT(x);
-    if !vs.valid {
-        return;
-    }
-    let t_light = light_at(x, ps);
-    var s = shade_sample(vs, to_eye, t_light);
-    if METHOD == METHOD_L2 {
-        // The sample count folds in the β = 0 and unlit cases, so that no lane enters the
-        // scatter loop without work (llvmpipe runs a masked-off branch's loop otherwise).
-        let lit = vs.material.scatter > 0.0 && t_light > 0.0;
-        let n = select(0u, scatter_count(scene.max_scatter_samples, vs.surfaceness), lit);
-        s += vs.material.albedo * vs.material.scatter * scene.irradiance * t_light * scatter_l2_SLOT(x, vs, n);
-    }
-    (*ps).sigma += vs.material.sigma;
-    (*ps).source += vs.material.sigma * s;
+// Twin: lumivol_core::sample::regradient.
+fn regradient_SLOT(x: vec3f, vs: ptr<function, VolumeSample>) {
+    (*vs).gradient = gradient_world_SLOT(to_index_SLOT(x));
+    (*vs).surfaceness = surfaceness(length((*vs).gradient), scene.surface_gradient);
 }

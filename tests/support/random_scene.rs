@@ -217,5 +217,12 @@ pub fn radiance_bound(scene: &Scene) -> f32 {
     let brdf_max = (1.0 - s.specular) / PI + s.specular * (s.shininess + 8.0) / (8.0 * PI);
     let e = scene.light.irradiance.iter().copied().fold(0.0, f32::max);
     let amb = scene.light.ambient.iter().copied().fold(0.0, f32::max);
-    (e * (hg_max.max(brdf_max) + hg_max) + amb) * 1.0001 + 1e-6
+    // L2's multiple-scattering gain at its largest over the albedo (docs/method.md):
+    // `E·G/(4π)` from the light and `L_amb·G/2` from the environment on top of single
+    // scattering; l2-paper's scatter estimate adds at most one more phase peak.
+    let g_ms = (0..=100)
+        .map(|i| lumivol_core::l2::ms_closure(i as f32 / 100.0, s.hg_g).0)
+        .fold(0.0, f32::max);
+    (e * (hg_max.max(brdf_max) + hg_max + g_ms / (4.0 * PI)) + amb * (1.0 + g_ms / 2.0)) * 1.0001
+        + 1e-6
 }

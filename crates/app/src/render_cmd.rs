@@ -15,16 +15,23 @@ use lumivol_render::{GpuContext, Renderer};
 
 use crate::inputs::SceneArgs;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+/// A method on the command line: one of [`Method::ALL`] by name, or the path tracer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MethodArg {
-    /// Local Blinn–Phong/HG shading, no shadows.
-    Phong,
-    /// Shadow rays through all volumes (single scattering).
-    L1,
-    /// L1 plus the paper's gradient-guided scatter approximation.
-    L2,
+    /// An interactive model (Phong, L1, L2, …).
+    Interactive(Method),
     /// Monte Carlo path tracing (ground truth).
     Path,
+}
+
+/// Parses `--method`: a name from [`Method::ALL`] or `path`.
+pub fn parse_method(s: &str) -> Result<MethodArg, String> {
+    if s == "path" {
+        return Ok(MethodArg::Path);
+    }
+    Method::from_name(s)
+        .map(MethodArg::Interactive)
+        .ok_or_else(|| format!("unknown method {s:?}; use one of {}, path", Method::names()))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -39,8 +46,8 @@ pub enum Backend {
 pub struct RenderArgs {
     #[command(flatten)]
     scene: SceneArgs,
-    /// Shading model.
-    #[arg(long, value_enum, default_value = "l2")]
+    /// Shading model: phong, l1, l2-paper, l2 (interactive) or path (ground truth).
+    #[arg(long, default_value = "l2", value_parser = parse_method)]
     method: MethodArg,
     /// Where to render.
     #[arg(long, value_enum, default_value = "cpu")]
@@ -157,7 +164,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             None => bail!("--std-err-out is only produced by --method path"),
         }
     }
-    let method = format!("{:?}", args.method).to_lowercase();
+    let method = to_method(args.method).map_or("path", |m| m.name());
     let mut line = json!({
             "out": args.out.display().to_string(),
             "method": method,
@@ -193,9 +200,7 @@ fn relative_noise(mean: &lumivol_core::Image, err: &lumivol_core::Image) -> f64 
 
 pub fn to_method(m: MethodArg) -> Option<Method> {
     match m {
-        MethodArg::Phong => Some(Method::Phong),
-        MethodArg::L1 => Some(Method::L1),
-        MethodArg::L2 => Some(Method::L2),
+        MethodArg::Interactive(m) => Some(m),
         MethodArg::Path => None,
     }
 }

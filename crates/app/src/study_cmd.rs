@@ -10,12 +10,12 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use lumivol_core::compare::compare;
+use lumivol_core::compare::{Comparison, compare};
 use lumivol_core::demo::{demo_scene, tf_pairs};
 use lumivol_core::load::load_volume;
 use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
-use lumivol_core::{Image, Method, Scene, SceneVolume};
+use lumivol_core::{Image, Method, Scene, SceneVolume, Truth};
 use lumivol_render::{GpuContext, Renderer};
 
 #[derive(Args, Debug)]
@@ -48,6 +48,14 @@ pub struct StudyArgs {
     ambient: Option<f32>,
 }
 
+/// The study's window on the MNI T1 (u8): the step TFs' edge (s 0.3–0.36) then falls at
+/// 180–186, the grey/white-matter boundary.
+const MNI_T1_WINDOW: [f32; 2] = [150.0, 250.0];
+
+/// Added to the scene's seed for the path tracer's own rows, so that they do not reuse
+/// the ground truth's random streams.
+const PATH_ROW_SEED: u32 = 7919;
+
 /// One measured point.
 struct Row {
     scene: String,
@@ -60,6 +68,39 @@ struct Row {
     psnr_ms: f64,
     rel_ss: f64,
     psnr_ss: f64,
+    /// Scale-optimal relRMSE against multiple / single scattering.
+    scaled_ms: f64,
+    scaled_ss: f64,
+    /// Per-channel relRMSE against the method's own truth (multiple for the path tracer).
+    channels: [f64; 3],
+}
+
+impl Row {
+    fn new(
+        scene: &str,
+        method: String,
+        settings: (f32, f32, u32),
+        ms: f64,
+        a: &Comparison,
+        b: &Comparison,
+        own: &Comparison,
+    ) -> Row {
+        Row {
+            scene: scene.to_string(),
+            method,
+            step_mm: settings.0,
+            shadow_step_mm: settings.1,
+            scatter_samples: settings.2,
+            ms,
+            rel_ms: a.rel_rmse,
+            psnr_ms: a.psnr_db,
+            rel_ss: b.rel_rmse,
+            psnr_ss: b.psnr_db,
+            scaled_ms: a.scaled_rel_rmse,
+            scaled_ss: b.scaled_rel_rmse,
+            channels: own.channel_rel_rmse,
+        }
+    }
 }
 
 fn scenes(args: &StudyArgs) -> Result<Vec<(String, Scene)>> {
@@ -73,6 +114,9 @@ fn scenes(args: &StudyArgs) -> Result<Vec<(String, Scene)>> {
                     let mut s = base.clone();
                     s.volumes[0].transfer_function = a;
                     s.volumes[1].transfer_function = b;
+                    // The T1's white matter (u8 values 180–230) as the TF's step, so the
+                    // brain shows its structure instead of one saturated blob.
+                    s.volumes[0].window = MNI_T1_WINDOW;
                     out.push((format!("mni-{}", &label[..2]), s));
                 }
             }
@@ -184,9 +228,9 @@ fn strip_step(quick: bool) -> f32 {
 fn sweep(quick: bool) -> Vec<(Method, f32, f32, u32)> {
     let steps: &[f32] = if quick { &[1.0] } else { &[1.0, 0.5, 0.25] };
     let mut v = Vec::new();
-    for &m in &Method::ALL {
+    for &m in Method::ALL {
         for &s in steps {
-            let counts: &[u32] = if m == Method::L2 && !quick {
+            let counts: &[u32] = if m.uses_scatter_samples() && !quick {
                 &[5, 15]
             } else {
                 &[15]
@@ -224,27 +268,27 @@ pub fn run(args: StudyArgs) -> Result<()> {
             t.sort_by(f64::total_cmp);
             let img = renderer.render_image(m, w, h)?;
             let (a, b) = (compare(&img, &gt_ms, true)?, compare(&img, &gt_ss, true)?);
-            rows.push(Row {
-                scene: name.clone(),
-                method: m.name().into(),
-                step_mm: step,
-                shadow_step_mm: shadow,
-                scatter_samples: n,
-                ms: t[t.len() / 2],
-                rel_ms: a.rel_rmse,
-                psnr_ms: a.psnr_db,
-                rel_ss: b.rel_rmse,
-                psnr_ss: b.psnr_db,
-            });
-            if step == strip_step(args.quick) && n == 15 {
-                defaults.push(img);
+            let own = if m.truth() == Truth::Multiple { &a } else { &b };
+            rows.push(Row::new(
+                &name,
+                m.name().into(),
+                (step, shadow, n),
+                t[t.len() / 2],
+                &a,
+                &b,
+                own,
+            ));
+            if step == strip_step(args.quick) && n == scene.settings.max_scatter_samples {
+                defaults.push((m, img));
             }
         }
         // The path tracer itself at few samples: its error and CPU time.
+        let mut path_scene = scene.clone();
+        path_scene.settings.seed = scene.settings.seed.wrapping_add(PATH_ROW_SEED);
         for spp in [1u32, 4, 16] {
             let start = Instant::now();
             let r = render_path(
-                &PreparedScene::new(&scene),
+                &PreparedScene::new(&path_scene),
                 PathSettings { spp, max_depth: 0 },
                 w,
                 h,
@@ -255,26 +299,22 @@ pub fn run(args: StudyArgs) -> Result<()> {
                 compare(&r.mean, &gt_ms, true)?,
                 compare(&r.mean, &gt_ss, true)?,
             );
-            rows.push(Row {
-                scene: name.clone(),
-                method: format!("path-{spp}spp (cpu)"),
-                step_mm: 0.0,
-                shadow_step_mm: 0.0,
-                scatter_samples: 0,
+            rows.push(Row::new(
+                &name,
+                format!("path-{spp}spp (cpu)"),
+                (0.0, 0.0, 0),
                 ms,
-                rel_ms: a.rel_rmse,
-                psnr_ms: a.psnr_db,
-                rel_ss: b.rel_rmse,
-                psnr_ss: b.psnr_db,
-            });
+                &a,
+                &b,
+                &a,
+            ));
         }
-        if defaults.len() == 3 {
-            strip(
-                &gt_ms,
-                &defaults,
-                &args.out.join(format!("strip-{name}.png")),
-            )?;
-        }
+        strip(
+            &gt_ms,
+            &gt_ss,
+            &defaults,
+            &args.out.join(format!("strip-{name}.png")),
+        )?;
         chart(&rows, &name, &args.out.join(format!("chart-{name}.png")))?;
         summary.push(format!(
             "{name}: ground-truth noise {:.2} % (multiple), {:.2} % (single)",
@@ -291,12 +331,23 @@ pub fn run(args: StudyArgs) -> Result<()> {
     Ok(())
 }
 
+/// Labels only the powers of ten of a log axis ("10", "100", "1000" ms), so that the
+/// labels never run into each other.
+fn decade_label(v: f64) -> String {
+    let e = v.log10();
+    if (e - e.round()).abs() < 1e-6 {
+        format!("{}", 10f64.powi(e.round() as i32))
+    } else {
+        String::new()
+    }
+}
+
 /// How many path-tracer samples reach L2's error at its default setting (step 0.5 mm, 15
 /// scatter samples), from the 16-spp point and error ∝ 1/√spp, and the time ratio.
 fn equal_error(rows: &[Row], scene: &str) -> String {
     let l2 = rows.iter().find(|r| {
         r.scene == scene
-            && r.method == "l2"
+            && r.method == Method::L2.name()
             && r.scatter_samples == 15
             && r.step_mm == strip_step(false)
     });
@@ -320,11 +371,11 @@ fn equal_error(rows: &[Row], scene: &str) -> String {
 
 fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
     let mut s = String::from(
-        "scene,method,step_mm,shadow_step_mm,scatter_samples,ms,relrmse_multiple,psnr_multiple_db,relrmse_single,psnr_single_db\n",
+        "scene,method,step_mm,shadow_step_mm,scatter_samples,ms,relrmse_multiple,psnr_multiple_db,relrmse_single,psnr_single_db,scaled_relrmse_multiple,scaled_relrmse_single,relrmse_own_r,relrmse_own_g,relrmse_own_b\n",
     );
     for r in rows {
         s += &format!(
-            "{},{},{},{},{},{:.3},{:.5},{:.2},{:.5},{:.2}\n",
+            "{},{},{},{},{},{:.3},{:.5},{:.2},{:.5},{:.2},{:.5},{:.5},{:.5},{:.5},{:.5}\n",
             r.scene,
             r.method,
             r.step_mm,
@@ -334,20 +385,38 @@ fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
             r.rel_ms,
             r.psnr_ms,
             r.rel_ss,
-            r.psnr_ss
+            r.psnr_ss,
+            r.scaled_ms,
+            r.scaled_ss,
+            r.channels[0],
+            r.channels[1],
+            r.channels[2]
         );
     }
     std::fs::write(path, s).with_context(|| format!("{}", path.display()))
 }
 
-/// Ground truth, Phong, L1, L2 at default settings and 4 × |L2 − truth|, side by side.
-fn strip(gt: &Image, imgs: &[Image], path: &Path) -> Result<()> {
-    let diff = imgs[2].error_map(gt, 4.0);
-    let all: Vec<&Image> = std::iter::once(gt)
-        .chain(imgs.iter())
-        .chain(std::iter::once(&diff))
-        .collect();
-    Ok(Image::hstack(&all).save(path)?)
+/// Each method at its default setting beside the truth it is judged against, each
+/// image upscaled to at least 256 pixels wide: the top row is truth, method, truth,
+/// method, …; the row below holds 4 × |method − truth| under each method.
+fn strip(gt_ms: &Image, gt_ss: &Image, imgs: &[(Method, Image)], path: &Path) -> Result<()> {
+    let scale = 256u32.div_ceil(gt_ms.width.max(1)).max(1);
+    let blank = Image::new(gt_ms.width, gt_ms.height);
+    let (mut top, mut bottom) = (Vec::new(), Vec::new());
+    for (m, img) in imgs {
+        let gt = if m.truth() == Truth::Multiple {
+            gt_ms
+        } else {
+            gt_ss
+        };
+        top.push(gt.clone());
+        top.push(img.clone());
+        bottom.push(blank.clone());
+        bottom.push(img.error_map(gt, 4.0));
+    }
+    let row = |v: &[Image]| Image::hstack(&v.iter().collect::<Vec<_>>());
+    let grid = Image::vstack(&[&row(&top), &row(&bottom)]);
+    Ok(grid.upscale(scale).save(path)?)
 }
 
 /// Error (relRMSE against multiple scattering) over frame time (log), one colour per
@@ -388,24 +457,33 @@ fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
     c.configure_mesh()
         .y_labels(10)
         .y_label_formatter(&|v| format!("{:.0} %", 100.0 * v))
+        .x_labels(4)
+        .x_label_formatter(&|v| decade_label(*v))
         .x_desc("frame time, ms (GPU for Phong/L1/L2, CPU for the path tracer)")
         .y_desc("relRMSE")
         .draw()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let colour = |m: &str| match m {
-        "phong" => RGBColor(80, 120, 200),
-        "l1" => RGBColor(60, 160, 80),
-        "l2" => RGBColor(220, 90, 40),
-        _ => RGBColor(120, 120, 120),
-    };
-    for m in ["phong", "l1", "l2", "path"] {
-        let series: Vec<(f64, f64)> = pts
+    const PALETTE: [RGBColor; 6] = [
+        RGBColor(80, 120, 200),
+        RGBColor(60, 160, 80),
+        RGBColor(170, 90, 200),
+        RGBColor(220, 90, 40),
+        RGBColor(200, 170, 40),
+        RGBColor(40, 170, 170),
+    ];
+    let mut series: Vec<(String, RGBColor)> = Method::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, m)| (m.name().to_string(), PALETTE[i % PALETTE.len()]))
+        .collect();
+    series.push(("path".into(), RGBColor(120, 120, 120)));
+    for (m, col) in series {
+        let points: Vec<(f64, f64)> = pts
             .iter()
-            .filter(|r| r.method.starts_with(m))
+            .filter(|r| r.method == m || (m == "path" && r.method.starts_with("path-")))
             .map(|r| (r.ms, r.rel_ms))
             .collect();
-        let col = colour(m);
-        c.draw_series(series.iter().map(|&p| Circle::new(p, 5, col.filled())))
+        c.draw_series(points.iter().map(|&p| Circle::new(p, 5, col.filled())))
             .map_err(|e| anyhow::anyhow!("{e}"))?
             .label(m)
             .legend(move |(x, y)| Circle::new((x, y), 5, col.filled()));

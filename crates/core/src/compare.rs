@@ -14,6 +14,10 @@ pub struct Comparison {
     pub max_abs: f64,
     /// How many pixels were compared.
     pub pixels: usize,
+    /// `min_k ‖k·a − b‖ / ‖b‖`: the error left once brightness is matched (structure).
+    pub scaled_rel_rmse: f64,
+    /// relRMSE of each channel (r, g, b) on its own.
+    pub channel_rel_rmse: [f64; 3],
 }
 
 /// Compares `a` against reference `b`. With `mask_alpha`, only pixels where either
@@ -29,6 +33,8 @@ pub fn compare(a: &Image, b: &Image, mask_alpha: bool) -> Result<Comparison> {
         ));
     }
     let (mut diff2, mut ref2, mut srgb2, mut max_abs, mut n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0);
+    let (mut ab, mut aa) = (0.0f64, 0.0f64);
+    let (mut cd2, mut cr2) = ([0.0f64; 3], [0.0f64; 3]);
     for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
         if mask_alpha && pa[3] <= 0.0 && pb[3] <= 0.0 {
             continue;
@@ -38,18 +44,35 @@ pub fn compare(a: &Image, b: &Image, mask_alpha: bool) -> Result<Comparison> {
             let d = (pa[c] - pb[c]) as f64;
             diff2 += d * d;
             ref2 += (pb[c] as f64).powi(2);
+            ab += pa[c] as f64 * pb[c] as f64;
+            aa += (pa[c] as f64).powi(2);
+            cd2[c] += d * d;
+            cr2[c] += (pb[c] as f64).powi(2);
             max_abs = max_abs.max(d.abs());
             let ds = (linear_to_srgb(pa[c]) - linear_to_srgb(pb[c])) as f64;
             srgb2 += ds * ds;
         }
     }
-    let rel_rmse = if ref2 > 0.0 {
-        (diff2 / ref2).sqrt()
-    } else if diff2 > 0.0 {
-        f64::INFINITY
-    } else {
-        0.0
+    let rel = |d2: f64, r2: f64| {
+        if r2 > 0.0 {
+            (d2 / r2).sqrt()
+        } else if d2 > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        }
     };
+    let rel_rmse = rel(diff2, ref2);
+    // ‖k a − b‖² = k²·aa − 2k·ab + bb, least at k = ab/aa.
+    let scaled_rel_rmse = match aa > 0.0 {
+        true => rel((ref2 - ab * ab / aa).max(0.0), ref2),
+        false => rel_rmse,
+    };
+    let channel_rel_rmse = [
+        rel(cd2[0], cr2[0]),
+        rel(cd2[1], cr2[1]),
+        rel(cd2[2], cr2[2]),
+    ];
     let mse = if n > 0 { srgb2 / (3 * n) as f64 } else { 0.0 };
     let psnr_db = if mse > 0.0 {
         -10.0 * mse.log10()
@@ -61,6 +84,8 @@ pub fn compare(a: &Image, b: &Image, mask_alpha: bool) -> Result<Comparison> {
         psnr_db,
         max_abs,
         pixels: n,
+        scaled_rel_rmse,
+        channel_rel_rmse,
     })
 }
 
@@ -81,5 +106,8 @@ mod tests {
         // 1.1 and 1.0 both encode to sRGB 1.0.
         assert!(c.psnr_db.is_infinite());
         assert_eq!(compare(&b, &b, false).unwrap().rel_rmse, 0.0);
+        // A uniformly brighter image differs only in brightness.
+        assert!(c.scaled_rel_rmse < 1e-6);
+        assert!((c.channel_rel_rmse[1] - 0.1).abs() < 1e-6);
     }
 }

@@ -137,6 +137,35 @@ impl Image {
         out
     }
 
+    /// The images one above the other, top to bottom (all as wide as the first).
+    pub fn vstack(images: &[&Image]) -> Image {
+        let w = images.first().map_or(0, |i| i.width);
+        let mut out = Image::new(w, images.iter().map(|i| i.height).sum());
+        let mut y0 = 0;
+        for img in images {
+            for y in 0..img.height {
+                for x in 0..w.min(img.width) {
+                    out.pixels[((y0 + y) * w + x) as usize] = img.get(x, y);
+                }
+            }
+            y0 += img.height;
+        }
+        out
+    }
+
+    /// Each pixel repeated `factor × factor` times (nearest neighbour), for pictures
+    /// large enough to judge.
+    pub fn upscale(&self, factor: u32) -> Image {
+        let f = factor.max(1);
+        let mut out = Image::new(self.width * f, self.height * f);
+        for y in 0..out.height {
+            for x in 0..out.width {
+                out.pixels[(y * out.width + x) as usize] = self.get(x / f, y / f);
+            }
+        }
+        out
+    }
+
     /// A grey image of `gain · max_c |self − reference|` per pixel (opaque), for strips
     /// that show where a method goes wrong.
     pub fn error_map(&self, reference: &Image, gain: f32) -> Image {

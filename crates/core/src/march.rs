@@ -1,6 +1,15 @@
-//! The interactive models — Phong, L1 and L2 — as one front-to-back ray march over all
-//! volumes. Each function here has a same-named twin in `shaders/` (see
-//! `docs/method.md`); keep the two in step.
+//! The front-to-back ray march shared by every interactive method (Phong, L1, L2, …):
+//! sample placement, the step's front, the in-step light attenuation and compositing.
+//! What a method adds — its light at the step's front and its source terms — lives in
+//! the method's own module ([`crate::phong`], [`crate::l1`], [`crate::l2_paper`],
+//! [`crate::l2`]). Twin of `shaders/common/march.wgsl`.
+//!
+//! A sample at `t` stands for the step `[t − Δ, t]` behind it (the first one for
+//! `[t_enter, t]`), with the sample's extinction and material. Where that step is
+//! optically thick and the previous sample thin, the step starts at the dense entry
+//! instead, found by bisection ([`step_front`]). The light is taken at the step's front
+//! and attenuated inside the step analytically ([`in_step_rate`]), so that a point
+//! sample of dense matter does not stand for the light at a random depth in it.
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -8,51 +17,73 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::camera::Ray;
-use crate::gradient::{gradient_world, surfaceness};
 use crate::image::Image;
-use crate::majorant::majorant_lookup;
-use crate::phase::hg_phase;
-use crate::prepared::{PreparedScene, PreparedVolume};
+use crate::math::step_integral;
+use crate::prepared::PreparedScene;
 use crate::rng::pixel_jitter;
+use crate::sample::{GRADIENT_EPS, VolumeSample, regradient, sample_volume};
 use crate::shading::{facing_normal, phase_split, shade_response};
-use crate::transfer::{Material, classify};
-use crate::traversal::{empty_skip, extinction_at, last_exit, next_sample, union_interval};
-use crate::volume::inside_box;
+use crate::traversal::{empty_skip, extinction_at, next_sample, union_interval};
 
-/// The paper's largest number of scatter samples per sample point.
-pub const MAX_SCATTER_SAMPLES: u32 = 15;
+pub use crate::method::Method;
 
-/// Below this world gradient magnitude (per mm) a gradient has no usable direction.
-pub const GRADIENT_EPS: f32 = 1e-6;
+/// A step is thick, and its dense entry is looked for, above this optical depth.
+pub const THICK_STEP_TAU: f32 = 0.1;
 
-/// Which interactive model shades the samples.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Method {
-    /// Local shading, no shadows: the light arrives unattenuated everywhere.
-    Phong,
-    /// Phong's source term lit through a shadow ray to the light.
-    L1,
-    /// L1 plus the gradient-guided scatter approximation.
-    L2,
+/// The entry bisection stops once its bracket holds less than this optical depth.
+pub const ENTRY_TAU_TOLERANCE: f32 = 0.02;
+
+/// Most bisection steps when locating a dense entry (a bracket of Δ/4096).
+pub const ENTRY_MAX_BISECTIONS: u32 = 12;
+
+/// Light cosines below this count as grazing in [`in_step_rate`].
+pub const GRAZING_COSINE: f32 = 0.05;
+
+/// Most rate of light attenuation inside a step, in units of the step's extinction.
+pub const MAX_RATE_RATIO: f32 = 20.0;
+
+/// What a method's light model gives at a step's front.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSample {
+    /// Transmittance to the directional light (1 without shadows).
+    pub transmittance: f32,
+    /// Optical depth to the light (0 without shadows; at least the stop value where the
+    /// shadow ray stopped early).
+    pub optical_depth: f32,
+    /// Fraction of the uniform environment that arrives (1 for an unshadowed ambient).
+    pub occlusion: f32,
 }
 
-impl Method {
-    /// All interactive methods, cheapest first.
-    pub const ALL: [Method; 3] = [Method::Phong, Method::L1, Method::L2];
+impl LightSample {
+    /// Light that arrives unattenuated from the light and the environment.
+    pub const UNSHADOWED: LightSample = LightSample {
+        transmittance: 1.0,
+        optical_depth: 0.0,
+        occlusion: 1.0,
+    };
+}
 
-    /// The name used on the command line and in output (`phong`, `l1`, `l2`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Phong => "phong",
-            Method::L1 => "l1",
-            Method::L2 => "l2",
-        }
-    }
+/// One volume's source radiance at a sample, per unit of its extinction, split by how
+/// each part fades inside the step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Source {
+    /// Light from the directional light at the step's front (fades at the in-step rate).
+    pub light: Vec3,
+    /// Multiply scattered light at the front (fades at `ms_rate` × the in-step rate).
+    pub ms: Vec3,
+    /// Its rate, relative to the direct light's.
+    pub ms_rate: Vec3,
+    /// Light from the environment (does not fade inside the step).
+    pub ambient: Vec3,
+}
 
-    /// Parses a command-line name.
-    pub fn from_name(name: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == name)
-    }
+/// Running front-to-back composite: radiance and transmittance.
+#[derive(Clone, Copy, Debug)]
+pub struct Accum {
+    /// Radiance gathered so far, linear rgb.
+    pub radiance: Vec3,
+    /// Transmittance from the eye to the current step.
+    pub transmittance: f32,
 }
 
 /// Renders `scene` with `method` at `width × height`, rows in parallel. `progress` is
@@ -89,128 +120,246 @@ pub fn march_ray(scene: &PreparedScene, method: Method, ray: &Ray, jitter: f32) 
     let Some((t0, t1)) = union_interval(scene, ray) else {
         return [0.0; 4];
     };
-    let step = scene.settings.step_mm;
-    let to_eye = -ray.dir;
-    let mut radiance = Vec3::ZERO;
-    let mut transmittance = 1.0f32;
+    let st = &scene.settings;
+    let step = st.step_mm;
+    let mut acc = Accum {
+        radiance: Vec3::ZERO,
+        transmittance: 1.0,
+    };
+    let mut samples = Vec::with_capacity(scene.volumes.len());
+    let mut sigma_prev = 0.0;
+    // The half-space ratio of the last surface entered: deeper samples, whose own
+    // gradient has faded, keep attenuating the light as that surface does.
+    let mut carry = -ray.dir.dot(scene.light_dir);
     let mut k = 0u32;
     loop {
         let t = t0 + (k as f32 + jitter) * step;
-        if t > t1 || transmittance < scene.settings.early_termination {
+        if t > t1 || acc.transmittance < st.early_termination {
             break;
         }
         let x = ray.origin + t * ray.dir;
-        let (sigma, source) = sample_point(scene, method, x, to_eye);
-        composite(&mut radiance, &mut transmittance, sigma, source, step);
+        let sigma = gather(scene, x, &mut samples);
+        if sigma > 0.0 {
+            let front_min = (t - step).max(t0);
+            let front = step_front(scene, ray, front_min, t, sigma, sigma_prev);
+            let emitted;
+            (emitted, carry) = shade_step(
+                scene,
+                method,
+                ray,
+                front,
+                front > front_min,
+                t,
+                sigma,
+                carry,
+                &mut samples,
+            );
+            composite(&mut acc, sigma, emitted, t - front);
+        }
         // Only an empty sample asks how far the emptiness reaches, so samples with
         // matter pay nothing for the skipping.
-        k = match sigma == 0.0 && scene.settings.empty_space_skipping {
+        k = match sigma == 0.0 && st.empty_space_skipping {
             true => next_sample(k, t0, t + empty_skip(scene, x, ray.dir), t1, jitter, step),
             false => k + 1,
         };
+        sigma_prev = sigma;
     }
-    [radiance.x, radiance.y, radiance.z, 1.0 - transmittance]
+    let r = acc.radiance;
+    [r.x, r.y, r.z, 1.0 - acc.transmittance]
 }
 
-/// Front-to-back compositing of one step of length `step` (mm) with total extinction
-/// `sigma` (per mm) and extinction-weighted source `source = Σσᵢ Sᵢ`: the step's opacity
-/// `1 − exp(−σΔ)` is exact for any step length (opacity correction).
+/// Samples every volume at `x` into `samples` (one entry per volume) and returns the
+/// total extinction, per mm: extinctions add.
 #[inline]
-pub fn composite(
-    radiance: &mut Vec3,
-    transmittance: &mut f32,
-    sigma: f32,
-    source: Vec3,
-    step: f32,
-) {
-    if sigma <= 0.0 {
-        return;
-    }
-    let alpha = 1.0 - (-sigma * step).exp();
-    *radiance += *transmittance * alpha * source / sigma;
-    *transmittance *= 1.0 - alpha;
-}
-
-/// Everything one volume contributes at one sample point.
-#[derive(Clone, Copy, Debug)]
-pub struct VolumeSample {
-    /// Albedo, extinction and scatter fraction from the transfer function.
-    pub material: Material,
-    /// World gradient of `s`, per mm.
-    pub gradient: Vec3,
-    /// Surfaceness `m` from the gradient magnitude.
-    pub surfaceness: f32,
-}
-
-/// Samples volume `vol` at world point `x`: `None` outside its box, in an empty brick,
-/// or where its extinction is zero (nothing to shade).
-#[inline]
-pub fn sample_volume(vol: &PreparedVolume, x: Vec3, surface_gradient: f32) -> Option<VolumeSample> {
-    let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(vol, p) == 0.0 {
-        return None;
-    }
-    let material = classify(&vol.lut, vol.sample_s(p), vol.density);
-    if material.sigma <= 0.0 {
-        return None;
-    }
-    let gradient = gradient_world(vol, p);
-    Some(VolumeSample {
-        material,
-        gradient,
-        surfaceness: surfaceness(gradient.length(), surface_gradient),
-    })
-}
-
-/// Total extinction and the extinction-weighted source `Σσᵢ Sᵢ` at world point `x`
-/// seen from direction `to_eye`. The shadow ray is cast once per point and only when
-/// some volume has matter there.
-pub fn sample_point(scene: &PreparedScene, method: Method, x: Vec3, to_eye: Vec3) -> (f32, Vec3) {
-    let st = &scene.settings;
+pub fn gather(scene: &PreparedScene, x: Vec3, samples: &mut Vec<Option<VolumeSample>>) -> f32 {
+    samples.clear();
     let mut sigma = 0.0;
-    let mut source = Vec3::ZERO;
-    let mut cached_light = None;
-    for (i, vol) in scene.volumes.iter().enumerate() {
-        let Some(vs) = sample_volume(vol, x, st.surface_gradient) else {
-            continue;
-        };
-        let t_light = light_at(scene, method, x, &mut cached_light);
-        let mut s = shade_sample(scene, &vs, to_eye, t_light);
-        if method == Method::L2 {
-            let lit = vs.material.scatter > 0.0 && t_light > 0.0;
-            let n = if lit {
-                scatter_count(st.max_scatter_samples, vs.surfaceness)
-            } else {
-                0
-            };
-            let extra = scatter_l2(scene, i, x, &vs, n);
-            s += Vec3::from(vs.material.albedo)
-                * vs.material.scatter
-                * scene.irradiance
-                * t_light
-                * extra;
-        }
-        sigma += vs.material.sigma;
-        source += vs.material.sigma * s;
+    for vol in &scene.volumes {
+        let vs = sample_volume(vol, x, scene.settings.surface_gradient);
+        sigma += vs.map_or(0.0, |v| v.material.sigma);
+        samples.push(vs);
     }
-    (sigma, source)
+    sigma
 }
 
-/// The light transmittance at `x` (1 for Phong), cast once per point: `cached` holds
-/// it after the first volume with matter asked.
+/// Where the step ending at sample `t` (extinction `sigma`) starts: `front_min`
+/// (`t − Δ`, or the ray's entry), unless the step is optically thick
+/// (`σ·(t − front_min) >` [`THICK_STEP_TAU`]) and the previous sample thin
+/// (`sigma_prev < σ/2`). Then the dense entry — where the summed extinction first
+/// reaches `σ/2` — is bisected to within [`ENTRY_TAU_TOLERANCE`] of optical depth.
+pub fn step_front(
+    scene: &PreparedScene,
+    ray: &Ray,
+    front_min: f32,
+    t: f32,
+    sigma: f32,
+    sigma_prev: f32,
+) -> f32 {
+    if sigma * (t - front_min) <= THICK_STEP_TAU || sigma_prev >= 0.5 * sigma {
+        return front_min;
+    }
+    let (mut lo, mut hi) = (front_min, t);
+    for _ in 0..ENTRY_MAX_BISECTIONS {
+        if (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
+            break;
+        }
+        let mid = 0.5 * (lo + hi);
+        if extinction_at(scene, ray.origin + mid * ray.dir) >= 0.5 * sigma {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The radiance emitted towards the eye by the step `[front, t]` (mm along `ray`) of
+/// total extinction `sigma`, before the view transmittance in front of it: each
+/// volume's [`Source`] weighted by its extinction and integrated over the step with
+/// [`step_integral`]. A moved front (a dense entry) is shaded with the gradients there.
+/// `carry` is the ratio [`in_step_rate`] falls back on; the one returned with the
+/// radiance is the entry's own half-space ratio after a dense entry, else `carry`.
+#[allow(clippy::too_many_arguments)]
+pub fn shade_step(
+    scene: &PreparedScene,
+    method: Method,
+    ray: &Ray,
+    front: f32,
+    moved: bool,
+    t: f32,
+    sigma: f32,
+    carry: f32,
+    samples: &mut [Option<VolumeSample>],
+) -> (Vec3, f32) {
+    let xf = ray.origin + front * ray.dir;
+    let x = ray.origin + t * ray.dir;
+    let to_eye = -ray.dir;
+    let st = &scene.settings;
+    let mut dominant: Option<VolumeSample> = None;
+    for (vol, vs) in scene.volumes.iter().zip(samples.iter_mut()) {
+        let Some(vs) = vs else { continue };
+        if moved {
+            regradient(vol, xf, st.surface_gradient, vs);
+        }
+        if dominant.is_none_or(|d| vs.material.sigma > d.material.sigma) {
+            dominant = Some(*vs);
+        }
+    }
+    let length = t - front;
+    let light = light_sample(scene, method, xf, sigma);
+    let (rate, carry) = match (method.shadows(), dominant) {
+        (true, Some(d)) => {
+            let rate = in_step_rate(&d, ray.dir, scene.light_dir, sigma, carry);
+            let entry = surface_ratio(&d, ray.dir, scene.light_dir).filter(|_| moved);
+            (rate, entry.unwrap_or(carry))
+        }
+        _ => (0.0, carry),
+    };
+    let mut emitted = Vec3::ZERO;
+    for (i, vs) in samples.iter().enumerate() {
+        let Some(vs) = vs else { continue };
+        let s = source(scene, method, i, x, vs, to_eye, &light);
+        emitted += emit(vs, &s, sigma, rate, length);
+    }
+    (emitted, carry)
+}
+
+/// What volume sample `vs` with source `s` emits over a step of `length` mm and total
+/// extinction `sigma`: `σᵢ·(light·∫e^{−(σ+k)u} + ms·∫e^{−(σ+κk)u} + ambient·∫e^{−σu})`
+/// over the step, `k` being the in-step `rate`.
 #[inline]
-pub fn light_at(scene: &PreparedScene, method: Method, x: Vec3, cached: &mut Option<f32>) -> f32 {
-    *cached.get_or_insert_with(|| match method {
-        Method::Phong => 1.0,
-        Method::L1 | Method::L2 => shadow_transmittance(scene, x, scene.light_dir),
+pub fn emit(vs: &VolumeSample, s: &Source, sigma: f32, rate: f32, length: f32) -> Vec3 {
+    // Light may grow along a step (rate < 0) but never faster than the matter hides it.
+    let share = |x: f32| step_integral(x.max(0.0), length);
+    let ms_share = Vec3::new(
+        share(sigma + s.ms_rate.x * rate),
+        share(sigma + s.ms_rate.y * rate),
+        share(sigma + s.ms_rate.z * rate),
+    );
+    vs.material.sigma
+        * (s.light * share(sigma + rate)
+            + s.ms * ms_share
+            + s.ambient * step_integral(sigma, length))
+}
+
+/// The method's light at world point `x` (a step's front) with extinction `sigma` there.
+#[inline]
+pub fn light_sample(scene: &PreparedScene, method: Method, x: Vec3, sigma: f32) -> LightSample {
+    match method {
+        Method::Phong => crate::phong::light_sample(scene, x, sigma),
+        Method::L1 => crate::l1::light_sample(scene, x, sigma),
+        Method::L2Paper => crate::l2_paper::light_sample(scene, x, sigma),
+        Method::L2 => crate::l2::light_sample(scene, x, sigma),
+    }
+}
+
+/// The method's [`Source`] for volume `index`'s sample `vs` at world point `x`.
+#[inline]
+pub fn source(
+    scene: &PreparedScene,
+    method: Method,
+    index: usize,
+    x: Vec3,
+    vs: &VolumeSample,
+    to_eye: Vec3,
+    light: &LightSample,
+) -> Source {
+    match method {
+        Method::Phong => crate::phong::source(scene, index, x, vs, to_eye, light),
+        Method::L1 => crate::l1::source(scene, index, x, vs, to_eye, light),
+        Method::L2Paper => crate::l2_paper::source(scene, index, x, vs, to_eye, light),
+        Method::L2 => crate::l2::source(scene, index, x, vs, to_eye, light),
+    }
+}
+
+/// The half-space ratio of a surface sample `vs` seen along `dir` and lit from
+/// `to_light`: with outward normal `n = −∇s/|∇s|`, a point `u` mm into the matter lies
+/// `u·(−d·n)` deep and sees the light through `u·(−d·n)/(l·n)` mm of it, so the ratio is
+/// `(−d·n)/max(l·n, GRAZING_COSINE)`, at most [`MAX_RATE_RATIO`], 0 where the ray does
+/// not go deeper. `None` without a usable gradient.
+#[inline]
+pub fn surface_ratio(vs: &VolumeSample, dir: Vec3, to_light: Vec3) -> Option<f32> {
+    let len = vs.gradient.length();
+    if len <= GRADIENT_EPS {
+        return None;
+    }
+    let n = -vs.gradient / len;
+    let into = -dir.dot(n);
+    Some(match into <= 0.0 {
+        true => 0.0,
+        false => (into / n.dot(to_light).max(GRAZING_COSINE)).min(MAX_RATE_RATIO),
     })
 }
 
-/// The source radiance `S = a ⊙ (E·T_l·R + L_amb)` of one volume's sample, where `R` is
-/// [`shade_response`] (BRDF weighted by `P = m(1−β)`, HG by `1−P`) and `T_l` the
-/// transmittance to the light (1 for Phong).
+/// How fast (per mm along the view ray `dir`) the optical depth to the light grows
+/// inside a step of extinction `sigma`: `σ·(m·r + (1 − m)·r_fallback)`, with `r` the
+/// [`surface_ratio`] of the dominant volume's sample `vs` (surfaceness `m`) and
+/// `fallback` the ratio of the last surface the ray entered, or `−d·l` before any (the
+/// matter taken to lie towards the light).
 #[inline]
-pub fn shade_sample(scene: &PreparedScene, vs: &VolumeSample, to_eye: Vec3, t_light: f32) -> Vec3 {
+pub fn in_step_rate(
+    vs: &VolumeSample,
+    dir: Vec3,
+    to_light: Vec3,
+    sigma: f32,
+    fallback: f32,
+) -> f32 {
+    let m = vs.surfaceness;
+    let r = surface_ratio(vs, dir, to_light).unwrap_or(fallback);
+    // Light that would grow along the step is held constant: T_l never exceeds 1.
+    (sigma * (m * r + (1.0 - m) * fallback)).max(0.0)
+}
+
+/// The local source every method starts from, per unit extinction:
+/// `a ⊙ E·T_l·R` towards the light and `a ⊙ L_amb·occlusion` from the environment, where
+/// `R` is [`shade_response`] (BRDF weighted by `P = m(1−β)`, HG by `1−P`).
+#[inline]
+pub fn shade_sample(
+    scene: &PreparedScene,
+    vs: &VolumeSample,
+    to_eye: Vec3,
+    light: &LightSample,
+) -> Source {
     let st = &scene.settings;
     let n = facing_normal(vs.gradient, to_eye);
     let p = phase_split(vs.surfaceness, vs.material.scatter);
@@ -223,157 +372,23 @@ pub fn shade_sample(scene: &PreparedScene, vs: &VolumeSample, to_eye: Vec3, t_li
         st.specular,
         st.shininess,
     );
-    Vec3::from(vs.material.albedo) * (scene.irradiance * (t_light * r) + scene.ambient)
-}
-
-/// Transmittance from world point `x` towards the light (unit `to_light`) through all
-/// volumes, to the last box exit: `n = ⌈t_exit/Δₛ⌉` equal steps of `t_exit/n ≤ Δₛ`,
-/// extinction sampled at each step's midpoint; steps in empty space are jumped (see
-/// [`empty_skip`]). Stops once it falls below the early-termination threshold (and
-/// returns 0 then).
-pub fn shadow_transmittance(scene: &PreparedScene, x: Vec3, to_light: Vec3) -> f32 {
-    let ray = Ray {
-        origin: x,
-        dir: to_light,
-    };
-    let t_exit = last_exit(scene, &ray);
-    if t_exit <= 0.0 {
-        return 1.0;
+    let a = Vec3::from(vs.material.albedo);
+    Source {
+        light: a * scene.irradiance * (light.transmittance * r),
+        ambient: a * scene.ambient * light.occlusion,
+        ..Source::default()
     }
-    let n = (t_exit / scene.settings.shadow_step_mm).ceil().max(1.0) as u32;
-    let dt = t_exit / n as f32;
-    let tau_max = -scene.settings.early_termination.max(1e-30).ln();
-    let mut tau = 0.0;
-    let mut i = 0;
-    while i < n {
-        let s = (i as f32 + 0.5) * dt;
-        let xi = x + s * to_light;
-        let sigma = extinction_at(scene, xi);
-        tau += sigma * dt;
-        if tau > tau_max {
-            return 0.0;
-        }
-        i = match sigma == 0.0 && scene.settings.empty_space_skipping {
-            true => next_sample(i, 0.0, s + empty_skip(scene, xi, to_light), t_exit, 0.5, dt),
-            false => i + 1,
-        };
-    }
-    (-tau).exp()
 }
 
-/// One point of the fixed scatter pattern: a unit-hemisphere offset around +z and its
-/// distance falloff.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ScatterPoint {
-    /// Offset in units of the scatter radius, `z ≥ 0` towards the axis.
-    pub offset: Vec3,
-    /// `exp(−|offset|)`: nearer points weigh more.
-    pub falloff: f32,
-}
-
-/// The 15-point pattern, nearest first, so that the first `N` points of a sample that
-/// uses fewer still cover the hemisphere: radii `((k+1)/15)^{1/3}` (uniform in volume),
-/// directions a Fibonacci hemisphere visited with stride 7 (co-prime to 15).
-pub fn scatter_pattern() -> [ScatterPoint; MAX_SCATTER_SAMPLES as usize] {
-    let n = MAX_SCATTER_SAMPLES as usize;
-    let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
-    std::array::from_fn(|k| {
-        let j = (k * 7) % n;
-        let z = 1.0 - (j as f32 + 0.5) / n as f32;
-        let rho = (1.0 - z * z).max(0.0).sqrt();
-        let phi = golden * j as f32;
-        let r = ((k + 1) as f32 / n as f32).cbrt();
-        ScatterPoint {
-            offset: r * Vec3::new(rho * phi.cos(), rho * phi.sin(), z),
-            falloff: (-r).exp(),
-        }
-    })
-}
-
-/// A right-handed orthonormal pair `(t, b)` perpendicular to unit `axis` (Duff et al.
-/// 2017, branch-free and continuous except across `z = 0`). Twin of `orthonormal_basis`
-/// in `shaders/common/math.wgsl`.
+/// Front-to-back compositing of one step of length `length` (mm) with total extinction
+/// `sigma` (per mm) that emits `emitted` towards the eye: exact for any step length.
 #[inline]
-pub fn orthonormal_basis(axis: Vec3) -> (Vec3, Vec3) {
-    let sign = if axis.z >= 0.0 { 1.0 } else { -1.0 };
-    let a = -1.0 / (sign + axis.z);
-    let b = axis.x * axis.y * a;
-    (
-        Vec3::new(1.0 + sign * axis.x * axis.x * a, sign * b, -sign * axis.x),
-        Vec3::new(b, sign + axis.y * axis.y * a, -axis.y),
-    )
-}
-
-/// How many scatter samples a sample with surfaceness `m` gets: `⌈N_max (1 − m)⌉`, so
-/// strong gradients (surfaces, which reflect rather than scatter) get few.
-#[inline]
-pub fn scatter_count(max_samples: u32, surfaceness: f32) -> u32 {
-    ((max_samples as f32 * (1.0 - surfaceness)).ceil() as u32).min(max_samples)
-}
-
-/// The paper's gradient-guided scatter estimate for volume `index` at world point `x`
-/// (rgb, per unit irradiance reaching `x`) from `n` scatter samples ([`scatter_count`],
-/// or 0 where β = 0 or no light arrives): the first `n` points of the fixed pattern placed
-/// in the hemisphere towards `−∇s` within `scatter_radius_mm`; each contributes
-/// `a_k · exp(−½(σ + σ_k) r_k) · p_HG(cos θ_k)` with `cos θ_k = 1 − ĝ·ĝ_k` (zero when the
-/// gradients agree, the paper's literal reading), weighted by `w_k = falloff_k (¼ + m_k)`
-/// and normalised by `Σ w_k`, so the estimate never exceeds the largest phase value.
-pub fn scatter_l2(scene: &PreparedScene, index: usize, x: Vec3, vs: &VolumeSample, n: u32) -> Vec3 {
-    let st = &scene.settings;
-    if n == 0 {
-        return Vec3::ZERO;
+pub fn composite(acc: &mut Accum, sigma: f32, emitted: Vec3, length: f32) {
+    if sigma <= 0.0 {
+        return;
     }
-    let vol = &scene.volumes[index];
-    let g_len = vs.gradient.length();
-    let g_hat = if g_len > GRADIENT_EPS {
-        vs.gradient / g_len
-    } else {
-        Vec3::ZERO
-    };
-    let axis = if g_len > GRADIENT_EPS {
-        -g_hat
-    } else {
-        scene.light_dir
-    };
-    let (t, b) = orthonormal_basis(axis);
-    let pattern = scatter_pattern();
-    let (mut sum, mut weight) = (Vec3::ZERO, 0.0f32);
-    for sp in &pattern[..n as usize] {
-        let o = sp.offset * st.scatter_radius_mm;
-        let xk = x + o.x * t + o.y * b + o.z * axis;
-        let r = o.length();
-        match sample_volume(vol, xk, st.surface_gradient) {
-            Some(sk) => {
-                let w = sp.falloff * (0.25 + sk.surfaceness);
-                sum += w * scatter_contribution(vs, g_hat, g_len > GRADIENT_EPS, &sk, r, st.hg_g);
-                weight += w;
-            }
-            None => weight += 0.25 * sp.falloff,
-        }
-    }
-    sum / weight
-}
-
-/// `L_k` of scatter sample `sk` at distance `r` (mm) from sample `vs`, before its
-/// weight: albedo · two-point transmittance `exp(−½(σ + σ_k) r)` · HG at the paper's
-/// gradient angle `cos θ = 1 − ĝ·ĝ_k` (0 when either gradient vanishes).
-#[inline]
-pub fn scatter_contribution(
-    vs: &VolumeSample,
-    g_hat: Vec3,
-    has_g: bool,
-    sk: &VolumeSample,
-    r: f32,
-    g: f32,
-) -> Vec3 {
-    let gk = sk.gradient.length();
-    let cos = if has_g && gk > GRADIENT_EPS {
-        (1.0 - g_hat.dot(sk.gradient / gk)).clamp(-1.0, 1.0)
-    } else {
-        0.0
-    };
-    let atten = (-0.5 * (vs.material.sigma + sk.material.sigma) * r).exp();
-    Vec3::from(sk.material.albedo) * atten * hg_phase(cos, g)
+    acc.radiance += acc.transmittance * emitted;
+    acc.transmittance *= (-sigma * length).exp();
 }
 
 #[cfg(test)]
@@ -381,54 +396,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn basis_is_orthonormal_for_awkward_axes() {
-        for axis in [
-            Vec3::Z,
-            -Vec3::Z,
-            Vec3::X,
-            Vec3::new(1.0, 2.0, -3.0).normalize(),
-            Vec3::new(0.0, 1e-8, -1.0).normalize(),
-        ] {
-            let (t, b) = orthonormal_basis(axis);
-            assert!((t.length() - 1.0).abs() < 1e-5 && (b.length() - 1.0).abs() < 1e-5);
-            assert!(t.dot(b).abs() < 1e-5 && t.dot(axis).abs() < 1e-5 && b.dot(axis).abs() < 1e-5);
-        }
-    }
-
-    #[test]
-    fn pattern_fills_the_hemisphere_nearest_first() {
-        let p = scatter_pattern();
-        for w in p.windows(2) {
-            assert!(w[0].offset.length() < w[1].offset.length());
-        }
-        assert!(
-            p.iter()
-                .all(|s| s.offset.z >= 0.0 && s.offset.length() <= 1.0 + 1e-6)
-        );
-        // The first five points already point into different quadrants.
-        let quads: std::collections::HashSet<_> = p[..5]
-            .iter()
-            .map(|s| (s.offset.x > 0.0, s.offset.y > 0.0))
-            .collect();
-        assert!(quads.len() >= 3, "{quads:?}");
-    }
-
-    #[test]
-    fn scatter_count_falls_with_surfaceness() {
-        assert_eq!(scatter_count(15, 0.0), 15);
-        assert_eq!(scatter_count(15, 1.0), 0);
-        assert_eq!(scatter_count(15, 0.5), 8);
-    }
-
-    #[test]
     fn composite_is_step_invariant_in_homogeneous_matter() {
         // 10 mm of σ = 0.3/mm with constant source: one step or 100 give the same answer.
         let run = |n: u32| {
-            let (mut l, mut t) = (Vec3::ZERO, 1.0);
+            let mut acc = Accum {
+                radiance: Vec3::ZERO,
+                transmittance: 1.0,
+            };
+            let len = 10.0 / n as f32;
             for _ in 0..n {
-                composite(&mut l, &mut t, 0.3, Vec3::splat(0.3 * 2.0), 10.0 / n as f32);
+                let emitted = 0.3 * Vec3::splat(2.0) * step_integral(0.3, len);
+                composite(&mut acc, 0.3, emitted, len);
             }
-            (l.x, t)
+            (acc.radiance.x, acc.transmittance)
         };
         let (a, b) = (run(1), run(100));
         assert!(
@@ -436,5 +416,25 @@ mod tests {
             "{a:?} {b:?}"
         );
         assert!((a.1 - (-3.0f32).exp()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn in_step_rate_follows_the_half_space() {
+        let mut vs = VolumeSample {
+            material: crate::transfer::Material {
+                albedo: [1.0; 3],
+                sigma: 9.0,
+                scatter: 0.0,
+            },
+            // ∇s along −z: the outward normal is +z.
+            gradient: Vec3::new(0.0, 0.0, -1.0),
+            surfaceness: 1.0,
+        };
+        let d = Vec3::new(0.6, 0.0, -0.8);
+        let l = Vec3::new(0.0, 0.6, 0.8);
+        let iso = -d.dot(l);
+        assert!((in_step_rate(&vs, d, l, 9.0, iso) - 9.0 * 0.8 / 0.8).abs() < 1e-5);
+        vs.surfaceness = 0.0;
+        assert!((in_step_rate(&vs, d, l, 9.0, iso) - 9.0 * 0.64).abs() < 1e-5);
     }
 }

@@ -18,10 +18,11 @@ use rayon::prelude::*;
 use crate::camera::Ray;
 use crate::image::Image;
 use crate::majorant::MajorantGrid;
-use crate::march::{orthonormal_basis, sample_volume};
+use crate::math::orthonormal_basis;
 use crate::phase::hg_sample;
 use crate::prepared::PreparedScene;
 use crate::rng::Rng;
+use crate::sample::sample_volume;
 use crate::shading::{facing_normal, phase_split, shade_response};
 use crate::traversal::{last_exit, union_interval, volume_extinction};
 

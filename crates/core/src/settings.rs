@@ -2,6 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The paper's largest number of scatter samples per sample point (`l2-paper`).
+pub const MAX_SCATTER_SAMPLES: u32 = 15;
+
 /// Quality and model settings. Every length is in world millimetres.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -86,13 +89,12 @@ impl RenderSettings {
                 format!("must be in [0, 1), got {}", self.early_termination),
             ));
         }
-        if self.max_scatter_samples > crate::march::MAX_SCATTER_SAMPLES {
+        if self.max_scatter_samples > MAX_SCATTER_SAMPLES {
             return Err(crate::Error::invalid(
                 "settings.max_scatter_samples",
                 format!(
                     "at most {} (the paper's pattern), got {}",
-                    crate::march::MAX_SCATTER_SAMPLES,
-                    self.max_scatter_samples
+                    MAX_SCATTER_SAMPLES, self.max_scatter_samples
                 ),
             ));
         }

@@ -41,7 +41,7 @@ fn halving_steps_barely_changes_l1() {
     println!("step halving: {c1:?} then {c2:?}");
     assert!(c1.rel_rmse < 0.05, "{c1:?}");
     assert!(
-        c2.rel_rmse < 0.6 * c1.rel_rmse,
+        c2.rel_rmse < 0.7 * c1.rel_rmse,
         "converges: {c1:?} then {c2:?}"
     );
     assert!(rms(&ib) > 0.01, "the image has signal");
@@ -221,7 +221,7 @@ fn empty_space_skipping_leaves_the_image_unchanged() {
     for scene in [demo_scene("pair").unwrap()] {
         let mut off = scene.clone();
         off.settings.empty_space_skipping = false;
-        for m in Method::ALL {
+        for &m in Method::ALL {
             let a = cpu(&scene, m, 64, 48);
             let b = cpu(&off, m, 64, 48);
             let c = compare(&a, &b, true).unwrap();

@@ -38,7 +38,7 @@ proptest! {
     fn random_scenes_render_finite_bounded_images(spec in scene_spec()) {
         let scene = build(&spec);
         let prepared = PreparedScene::new(&scene);
-        for m in Method::ALL {
+        for &m in Method::ALL {
             let img = render(&prepared, m, 16, 12, &|_| {});
             check(&scene, &img, m.name())?;
         }

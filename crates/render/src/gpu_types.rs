@@ -2,7 +2,7 @@
 //! `shaders/common/bindings.wgsl`, and built from the core crate's prepared scene.
 
 use bytemuck::{Pod, Zeroable};
-use lumivol_core::march::scatter_pattern;
+use lumivol_core::l2_paper::scatter_pattern;
 use lumivol_core::prepared::{PreparedScene, PreparedVolume};
 use lumivol_core::transfer::LUT_SIZE;
 

@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
-use lumivol_core::march::Method;
+use lumivol_core::Method;
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::transfer::LUT_SIZE;
 use lumivol_core::{Image, Scene};

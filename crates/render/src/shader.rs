@@ -53,11 +53,12 @@ impl OutputFormat {
     }
 }
 
-/// The kernel file of each method.
+/// The kernel file of each method (`shaders/KERNEL.wgsl`, see [`Method::kernel`]).
 pub fn kernel_source(method: Method) -> &'static str {
     match method {
         Method::Phong => include_str!("../../../shaders/phong.wgsl"),
         Method::L1 => include_str!("../../../shaders/l1.wgsl"),
+        Method::L2Paper => include_str!("../../../shaders/l2_paper.wgsl"),
         Method::L2 => include_str!("../../../shaders/l2.wgsl"),
     }
 }
@@ -70,9 +71,59 @@ pub fn module_source(name: &str) -> Option<&'static str> {
         "phase" => include_str!("../../../shaders/common/phase.wgsl"),
         "shading" => include_str!("../../../shaders/common/shading.wgsl"),
         "march" => include_str!("../../../shaders/common/march.wgsl"),
+        "shadow" => include_str!("../../../shaders/common/shadow.wgsl"),
         "volume" => include_str!("../../../shaders/common/volume.wgsl"),
         _ => return None,
     })
+}
+
+/// The constants the kernels share with lumivol-core, written from the Rust values so
+/// that the two sides cannot drift apart.
+pub fn constants(method: Method) -> String {
+    use lumivol_core::{l2, march, sample, shadow};
+    let f = |name: &str, v: f32| format!("const {name}: f32 = {v:?};\n");
+    let u = |name: &str, v: u32| format!("const {name}: u32 = {v}u;\n");
+    let mut s = String::from("// Generated from lumivol-core's constants.\n");
+    s += &u("MAX_VOLUMES", crate::gpu_types::MAX_VOLUMES as u32);
+    s += &u("LUT_SIZE", lumivol_core::transfer::LUT_SIZE as u32);
+    s += &u(
+        "MAX_SCATTER_SAMPLES",
+        lumivol_core::settings::MAX_SCATTER_SAMPLES,
+    );
+    s += &f("BRICK", lumivol_core::majorant::BRICK as f32);
+    s += &f("GRADIENT_EPS", sample::GRADIENT_EPS);
+    s += &f("THICK_STEP_TAU", march::THICK_STEP_TAU);
+    s += &f("ENTRY_TAU_TOLERANCE", march::ENTRY_TAU_TOLERANCE);
+    s += &u("ENTRY_MAX_BISECTIONS", march::ENTRY_MAX_BISECTIONS);
+    s += &f("GRAZING_COSINE", march::GRAZING_COSINE);
+    s += &f("MAX_RATE_RATIO", march::MAX_RATE_RATIO);
+    s += &f("SHADOW_START_TAU", shadow::SHADOW_START_TAU);
+    s += &f("TAU_OPAQUE", shadow::TAU_OPAQUE);
+    s += &f("MS_GAIN", l2::MS_GAIN);
+    s += &f("MS_GAIN_G", l2::MS_GAIN_G);
+    s += &f("MS_KAPPA", l2::MS_KAPPA);
+    s += &f("MS_KAPPA_MIN", l2::MS_KAPPA_MIN);
+    s += &f("MS_TAU_STOP", l2::MS_TAU_STOP);
+    s += &format!("const METHOD_SHADOWS: bool = {};\n", method.shadows());
+    let dirs: Vec<String> = shadow::AO_DIRECTIONS
+        .iter()
+        .map(|d| format!("vec3f({:?}, {:?}, {:?})", d[0], d[1], d[2]))
+        .collect();
+    s += &format!(
+        "const AO_DIRECTIONS = array<vec3f, {}>({});\n",
+        dirs.len(),
+        dirs.join(", ")
+    );
+    let segs: Vec<String> = shadow::AO_SEGMENTS
+        .iter()
+        .map(|v| format!("{v:?}"))
+        .collect();
+    s += &format!(
+        "const AO_SEGMENTS = array<f32, {}>({});\n",
+        segs.len(),
+        segs.join(", ")
+    );
+    s
 }
 
 /// The loops over `volumes` slots, unrolled.
@@ -83,8 +134,7 @@ fn loops(volumes: usize) -> String {
          fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {{\n    var r = vec2f(BIG, -BIG);\n    var i: vec2f;\n{}    return r;\n}}\n\n\
          fn last_exit(origin: vec3f, dir: vec3f) -> f32 {{\n    var t = 0.0;\n    var i: vec2f;\n{}    return t;\n}}\n\n\
          fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n\
-         fn sample_point(x: vec3f, to_eye: vec3f) -> PointSample {{\n    var ps = PointSample(0.0, vec3f(0.0), -1.0);\n{}    return ps;\n}}\n\n\
-         fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n",
+         fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n\n{}",
         each(&|k| format!(
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ r = vec2f(min(r.x, i.x), max(r.y, i.y)); }}\n"
         )),
@@ -92,10 +142,58 @@ fn loops(volumes: usize) -> String {
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ t = max(t, i.y); }}\n"
         )),
         each(&|k| format!("    sigma += volume_extinction_{k}(x);\n")),
-        each(&|k| format!("    accumulate_{k}(x, to_eye, &ps);\n")),
         each(&|k| format!(
             "    skip = min(skip, empty_distance_{k}(x, dir));\n    if skip == 0.0 {{ return 0.0; }}\n"
         )),
+        sample_point(volumes),
+    )
+}
+
+/// The generated `sample_point`: `march::gather` and `march::shade_step`, unrolled.
+fn sample_point(volumes: usize) -> String {
+    let each = |f: &dyn Fn(usize) -> String| (0..volumes).map(f).collect::<String>();
+    let gather = each(&|k| {
+        format!(
+            "    var vs{k} = sample_volume_{k}(x);\n    if vs{k}.valid {{ sigma += vs{k}.material.sigma; }}\n"
+        )
+    });
+    let front = each(&|k| {
+        format!(
+            "    if moved && vs{k}.valid {{ regradient_{k}(xf, &vs{k}); }}\n    dom = dominant(dom, vs{k});\n"
+        )
+    });
+    let emit = each(&|k| {
+        format!(
+            "    if vs{k}.valid {{ emitted += emit(vs{k}, source_{k}(x, vs{k}, -dir, light), sigma, rate, length); }}\n"
+        )
+    });
+    format!(
+        "fn sample_point(origin: vec3f, dir: vec3f, t: f32, front_min: f32, sigma_prev: f32, carry: f32) -> PointSample {{
+    let x = origin + t * dir;
+    var sigma = 0.0;
+{gather}    if sigma <= 0.0 {{
+        return PointSample(0.0, vec3f(0.0), 0.0, carry);
+    }}
+    let front = step_front(origin, dir, front_min, t, sigma, sigma_prev);
+    let xf = origin + front * dir;
+    let moved = front > front_min;
+    var dom: VolumeSample;
+    dom.valid = false;
+{front}    let length = t - front;
+    let light = light_sample(xf, sigma);
+    var rate = 0.0;
+    var next_carry = carry;
+    if METHOD_SHADOWS && dom.valid {{
+        rate = in_step_rate(dom, dir, scene.light_dir, sigma, carry);
+        let entry = surface_ratio(dom, dir, scene.light_dir);
+        if moved && entry >= 0.0 {{
+            next_carry = entry;
+        }}
+    }}
+    var emitted = vec3f(0.0);
+{emit}    return PointSample(sigma, emitted, length, next_carry);
+}}
+"
     )
 }
 
@@ -104,7 +202,11 @@ fn loops(volumes: usize) -> String {
 pub fn compose(method: Method, format: OutputFormat, volumes: usize) -> String {
     let mut out = String::new();
     let mut seen = Vec::new();
-    for line in kernel_source(method).lines() {
+    let source = kernel_source(method);
+    // A kernel's per-volume functions follow its `#per_volume` line: a template pasted
+    // once per slot, like the `volume` module.
+    let (body, per_volume) = source.split_once("#per_volume").unwrap_or((source, ""));
+    for line in body.lines() {
         let Some(name) = line.trim().strip_prefix("#import ") else {
             out.push_str(line);
             out.push('\n');
@@ -117,6 +219,7 @@ pub fn compose(method: Method, format: OutputFormat, volumes: usize) -> String {
         seen.push(name);
         out.push_str(&format!("// ---- {name} ----\n"));
         match name {
+            "constants" => out.push_str(&constants(method)),
             "output" => out.push_str(match format {
                 OutputFormat::Rgba8Unorm => {
                     include_str!("../../../shaders/common/output_srgb.wgsl")
@@ -136,6 +239,10 @@ pub fn compose(method: Method, format: OutputFormat, volumes: usize) -> String {
         }
         out.push('\n');
     }
+    out.push_str(&format!("// ---- {} (per volume) ----\n", method.kernel()));
+    for k in 0..volumes {
+        out.push_str(&per_volume.replace("SLOT", &k.to_string()));
+    }
     out.replace("OUTPUT_FORMAT", format.wgsl())
 }
 
@@ -151,7 +258,7 @@ mod tests {
             OutputFormat::Rgba16Float,
             OutputFormat::Rgba8Unorm,
         ];
-        for method in Method::ALL {
+        for &method in Method::ALL {
             for (format, volumes) in formats
                 .into_iter()
                 .flat_map(|f| [(f, 0), (f, 1), (f, 2), (f, 8)])
@@ -184,7 +291,15 @@ mod tests {
             "volume::sample_trilinear (the texture unit filters)",
         ),
         ("ray_box_index", "traversal::ray_box (its index-space half)"),
-        ("accumulate", "the per-volume body of march::sample_point"),
+        (
+            "sample_point",
+            "march::gather and march::shade_step, unrolled per volume",
+        ),
+        (
+            "dominant",
+            "the dominant-volume choice in march::shade_step",
+        ),
+        ("l2_source", "l2::source"),
         ("encode_output", "image::Image::to_srgb8 for 8-bit targets"),
     ];
 
@@ -197,11 +312,15 @@ mod tests {
         for e in std::fs::read_dir(core).unwrap() {
             rust += &std::fs::read_to_string(e.unwrap().path()).unwrap();
         }
-        let src = compose(Method::L2, OutputFormat::Rgba8Unorm, 2);
-        let module = naga::front::wgsl::parse_str(&src).unwrap();
+        let mut names = Vec::new();
+        for &method in Method::ALL {
+            let src = compose(method, OutputFormat::Rgba8Unorm, 2);
+            let module = naga::front::wgsl::parse_str(&src).unwrap();
+            names.extend(module.functions.iter().filter_map(|(_, f)| f.name.clone()));
+            names.extend(module.entry_points.iter().map(|e| e.name.clone()));
+        }
         let mut missing = Vec::new();
-        let names = module.functions.iter().filter_map(|(_, f)| f.name.clone());
-        for name in names.chain(module.entry_points.iter().map(|e| e.name.clone())) {
+        for name in names {
             let base = name
                 .trim_end_matches(|c: char| c.is_ascii_digit())
                 .trim_end_matches('_');
@@ -219,7 +338,7 @@ mod tests {
 
     #[test]
     fn modules_are_pasted_once() {
-        let src = compose(Method::L2, OutputFormat::Rgba32Float, 3);
+        let src = compose(Method::L2Paper, OutputFormat::Rgba32Float, 3);
         assert_eq!(src.matches("fn pcg_hash").count(), 1);
         assert_eq!(src.matches("fn sample_volume_").count(), 3);
         assert!(src.contains("fn scatter_l2_2(") && !src.contains("SLOT"));

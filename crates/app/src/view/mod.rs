@@ -28,7 +28,7 @@ pub struct ViewArgs {
     #[arg(long, default_value_t = 3)]
     pub frames: u32,
     /// The shading model to start with.
-    #[arg(long, value_enum, default_value = "l2")]
+    #[arg(long, default_value = "l2", value_parser = crate::render_cmd::parse_method)]
     pub method: crate::render_cmd::MethodArg,
 }
 
@@ -38,7 +38,7 @@ impl Default for ViewArgs {
             scene: SceneArgs::default(),
             screenshot: None,
             frames: 3,
-            method: crate::render_cmd::MethodArg::L2,
+            method: crate::render_cmd::MethodArg::Interactive(lumivol_core::Method::L2),
         }
     }
 }

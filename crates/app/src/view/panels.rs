@@ -55,13 +55,8 @@ pub fn controls(
 
 fn method_and_quality(ui: &mut egui::Ui, state: &mut ViewerState) {
     ui.horizontal(|ui| {
-        for m in Method::ALL {
-            let label = match m {
-                Method::Phong => "Phong",
-                Method::L1 => "L1 shadows",
-                Method::L2 => "L2 scattering",
-            };
-            if ui.selectable_label(state.method == m, label).clicked() {
+        for &m in Method::ALL {
+            if ui.selectable_label(state.method == m, m.label()).clicked() {
                 state.set_method(m);
             }
         }

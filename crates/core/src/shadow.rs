@@ -1,0 +1,131 @@
+//! Transmittance towards the light and towards the environment, shared by every method
+//! with shadows. Twin of `shaders/common/shadow.wgsl`.
+//!
+//! Both march through the summed extinction of all volumes (world mm, per-mm
+//! extinction) with midpoint steps, jump over empty bricks, and stop once the optical
+//! depth passes the caller's limit.
+
+use glam::Vec3;
+
+use crate::camera::Ray;
+use crate::prepared::PreparedScene;
+use crate::traversal::{empty_skip, extinction_at, last_exit};
+
+/// Optical depth of the first shadow sub-step in matter of the starting point's
+/// extinction: the ray starts with steps of `SHADOW_START_TAU/σ` that double until they
+/// reach the shadow step, so the thin lit layer of dense matter is resolved.
+pub const SHADOW_START_TAU: f32 = 0.25;
+
+/// Optical depth beyond which a transmittance counts as zero: `−ln(10⁻³)`.
+pub const TAU_OPAQUE: f32 = 6.9;
+
+/// Directions of the ambient-occlusion estimate: three antipodal pairs of a rotated
+/// orthonormal frame, so a half-space always hides exactly half of them and no pair lies
+/// along a volume's axes.
+pub const AO_DIRECTIONS: [[f32; 3]; 6] = [
+    [0.872_872_1, 0.436_436_06, 0.218_218_03],
+    [-0.872_872_1, -0.436_436_06, -0.218_218_03],
+    [-0.408_248_3, 0.408_248_3, 0.816_496_6],
+    [0.408_248_3, -0.408_248_3, -0.816_496_6],
+    [0.267_261_24, -0.801_783_7, 0.534_522_5],
+    [-0.267_261_24, 0.801_783_7, -0.534_522_5],
+];
+
+/// Lengths (world mm) of the ambient-occlusion ray's segments: each twice the last, so
+/// a ray reaches 15 mm with 4 samples. Fixed in mm, so no step setting changes them.
+pub const AO_SEGMENTS: [f32; 4] = [1.0, 2.0, 4.0, 8.0];
+
+/// Optical depth from world point `x` along unit `dir` to the last box exit (or until it
+/// passes `tau_stop`, when the value returned is the first that did). `sigma_start` is
+/// the extinction (per mm) at `x`: the first sub-step is `SHADOW_START_TAU/σ` long and
+/// the sub-steps double up to the shadow step.
+pub fn shadow_depth(
+    scene: &PreparedScene,
+    x: Vec3,
+    dir: Vec3,
+    sigma_start: f32,
+    tau_stop: f32,
+) -> f32 {
+    let t_exit = last_exit(scene, &Ray { origin: x, dir });
+    let ds = scene.settings.shadow_step_mm;
+    let mut h = if sigma_start > 0.0 {
+        (SHADOW_START_TAU / sigma_start).min(ds)
+    } else {
+        ds
+    };
+    let (mut s, mut tau) = (0.0f32, 0.0f32);
+    while s < t_exit {
+        let len = h.min(t_exit - s);
+        let mid = s + 0.5 * len;
+        let xi = x + mid * dir;
+        let sigma = extinction_at(scene, xi);
+        tau += sigma * len;
+        if tau >= tau_stop {
+            return tau;
+        }
+        let next = match sigma == 0.0 && scene.settings.empty_space_skipping {
+            true => (mid + empty_skip(scene, xi, dir)).max(s + len),
+            false => s + len,
+        };
+        if next <= s {
+            break;
+        }
+        s = next;
+        h = (2.0 * h).min(ds);
+    }
+    tau
+}
+
+/// `e^{−τ}`, and 0 past [`TAU_OPAQUE`] (where the shadow ray stopped early).
+#[inline]
+pub fn transmittance(tau: f32) -> f32 {
+    if tau >= TAU_OPAQUE { 0.0 } else { (-tau).exp() }
+}
+
+/// The fraction of the uniform environment that reaches world point `x` (0..1): the mean
+/// over [`AO_DIRECTIONS`] of the transmittance along [`AO_SEGMENTS`] (midpoint samples of
+/// the summed extinction), the rest of the way taken as clear. 1 when the ambient is off,
+/// which then costs nothing.
+pub fn ambient_occlusion(scene: &PreparedScene, x: Vec3) -> f32 {
+    if scene.ambient == Vec3::ZERO {
+        return 1.0;
+    }
+    let mut open = 0.0;
+    for d in AO_DIRECTIONS {
+        open += transmittance(occlusion_depth(scene, x, Vec3::from(d)));
+    }
+    open / AO_DIRECTIONS.len() as f32
+}
+
+/// Optical depth along one ambient-occlusion ray (see [`ambient_occlusion`]).
+#[inline]
+pub fn occlusion_depth(scene: &PreparedScene, x: Vec3, dir: Vec3) -> f32 {
+    let (mut s, mut tau) = (0.0f32, 0.0f32);
+    for len in AO_SEGMENTS {
+        tau += extinction_at(scene, x + (s + 0.5 * len) * dir) * len;
+        if tau >= TAU_OPAQUE {
+            break;
+        }
+        s += len;
+    }
+    tau
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ao_directions_are_antipodal_unit_pairs() {
+        for pair in AO_DIRECTIONS.chunks(2) {
+            let (a, b) = (Vec3::from(pair[0]), Vec3::from(pair[1]));
+            assert!((a.length() - 1.0).abs() < 1e-5 && (a + b).length() < 1e-5);
+        }
+        let (a, b, c) = (
+            Vec3::from(AO_DIRECTIONS[0]),
+            Vec3::from(AO_DIRECTIONS[2]),
+            Vec3::from(AO_DIRECTIONS[4]),
+        );
+        assert!(a.dot(b).abs() < 1e-5 && a.dot(c).abs() < 1e-5 && b.dot(c).abs() < 1e-5);
+    }
+}

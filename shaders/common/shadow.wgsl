@@ -1,0 +1,62 @@
+// Transmittance towards the light and the environment through all volumes.
+// Twin: lumivol_core::shadow (constants generated from it).
+
+fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
+    let t_exit = last_exit(x, dir);
+    let ds = scene.shadow_step_mm;
+    var h = ds;
+    if sigma_start > 0.0 {
+        h = min(SHADOW_START_TAU / sigma_start, ds);
+    }
+    var s = 0.0;
+    var tau = 0.0;
+    while s < t_exit {
+        let len = min(h, t_exit - s);
+        let mid = s + 0.5 * len;
+        let xi = x + mid * dir;
+        let sigma = extinction_at(xi);
+        tau += sigma * len;
+        if tau >= tau_stop {
+            return tau;
+        }
+        var next = s + len;
+        if sigma == 0.0 && scene.empty_space_skipping != 0u {
+            next = max(mid + empty_skip(xi, dir), s + len);
+        }
+        if next <= s {
+            break;
+        }
+        s = next;
+        h = min(2.0 * h, ds);
+    }
+    return tau;
+}
+
+fn transmittance(tau: f32) -> f32 {
+    return select(exp(-tau), 0.0, tau >= TAU_OPAQUE);
+}
+
+fn occlusion_depth(x: vec3f, dir: vec3f) -> f32 {
+    var s = 0.0;
+    var tau = 0.0;
+    for (var i = 0u; i < 4u; i++) {
+        let len = AO_SEGMENTS[i];
+        tau += extinction_at(x + (s + 0.5 * len) * dir) * len;
+        if tau >= TAU_OPAQUE {
+            break;
+        }
+        s += len;
+    }
+    return tau;
+}
+
+fn ambient_occlusion(x: vec3f) -> f32 {
+    if all(scene.ambient == vec3f(0.0)) {
+        return 1.0;
+    }
+    var open = 0.0;
+    for (var i = 0u; i < 6u; i++) {
+        open += transmittance(occlusion_depth(x, AO_DIRECTIONS[i]));
+    }
+    return open / 6.0;
+}
