@@ -16,7 +16,7 @@ use std::fmt::Write as _;
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
-use lumivol_core::demo::{demo_scene, marschner_lobb, tf_pairs};
+use lumivol_core::demo::{MNI_T1_STEP_WINDOW, demo_scene, marschner_lobb, tf_pairs};
 use lumivol_core::transfer::TransferFunction;
 use lumivol_core::volume::{VolumeData, Voxels};
 use lumivol_core::{Method, Scene, SceneVolume};
@@ -86,7 +86,7 @@ fn main() {
             synthetic_pair(),
             [[0.0, 255.0], [0.0, 255.0]],
         ),
-        ("MNI T1 + FA", mni_vols, [[0.0, 110.0], [0.0, 1.0]]),
+        ("MNI T1 + FA", mni_vols, [MNI_T1_STEP_WINDOW, [0.0, 1.0]]),
     ];
     let sizes: &[(u32, u32)] = if full {
         &[(256, 192), (1024, 768)]

@@ -12,8 +12,7 @@
 #import output
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
-    let tau = shadow_depth(x, scene.light_dir, sigma, TAU_OPAQUE);
-    return LightSample(transmittance(tau), tau, ambient_occlusion(x));
+    return shadowed_light(x, sigma, TAU_OPAQUE);
 }
 
 @compute @workgroup_size(8, 8)

@@ -12,8 +12,7 @@
 #import output
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
-    let tau = shadow_depth(x, scene.light_dir, sigma, MS_TAU_STOP);
-    return LightSample(transmittance(tau), tau, ambient_occlusion(x));
+    return shadowed_light(x, sigma, MS_TAU_STOP);
 }
 
 // (gain G, attenuation kappa) of one colour channel.

@@ -46,12 +46,10 @@ fn surface_ratio(vs: VolumeSample, dir: vec3f, to_light: vec3f) -> f32 {
     return select(min(into / max(dot(n, to_light), GRAZING_COSINE), MAX_RATE_RATIO), 0.0, into <= 0.0);
 }
 
-fn in_step_rate(vs: VolumeSample, dir: vec3f, to_light: vec3f, sigma: f32, fallback: f32) -> f32 {
-    let m = vs.surfaceness;
-    var r = surface_ratio(vs, dir, to_light);
-    if r < 0.0 {
-        r = fallback;
-    }
+// `ratio` < 0 stands for Rust's None.
+fn in_step_rate(surfaceness: f32, ratio: f32, sigma: f32, fallback: f32) -> f32 {
+    let m = surfaceness;
+    let r = select(ratio, fallback, ratio < 0.0);
     return max(sigma * (m * r + (1.0 - m) * fallback), 0.0);
 }
 
@@ -65,11 +63,11 @@ fn dominant(a: VolumeSample, b: VolumeSample) -> VolumeSample {
 
 fn emit(vs: VolumeSample, s: Source, sigma: f32, rate: f32, length: f32) -> vec3f {
     let ms_share = vec3f(
-        step_integral(max(sigma + s.ms_rate.x * rate, 0.0), length),
-        step_integral(max(sigma + s.ms_rate.y * rate, 0.0), length),
-        step_integral(max(sigma + s.ms_rate.z * rate, 0.0), length),
+        step_integral(sigma + s.ms_rate.x * rate, length),
+        step_integral(sigma + s.ms_rate.y * rate, length),
+        step_integral(sigma + s.ms_rate.z * rate, length),
     );
-    return vs.material.sigma * (s.light * step_integral(max(sigma + rate, 0.0), length) + s.ms * ms_share + s.ambient * step_integral(sigma, length));
+    return vs.material.sigma * (s.light * step_integral(sigma + rate, length) + s.ms * ms_share + s.ambient * step_integral(sigma, length));
 }
 
 struct Accum {

@@ -32,6 +32,11 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
     return tau;
 }
 
+fn shadowed_light(x: vec3f, sigma: f32, tau_stop: f32) -> LightSample {
+    let tau = shadow_depth(x, scene.light_dir, sigma, tau_stop);
+    return LightSample(transmittance(tau), tau, ambient_occlusion(x));
+}
+
 fn transmittance(tau: f32) -> f32 {
     return select(exp(-tau), 0.0, tau >= TAU_OPAQUE);
 }
@@ -39,7 +44,7 @@ fn transmittance(tau: f32) -> f32 {
 fn occlusion_depth(x: vec3f, dir: vec3f) -> f32 {
     var s = 0.0;
     var tau = 0.0;
-    for (var i = 0u; i < 4u; i++) {
+    for (var i = 0u; i < AO_SEGMENT_COUNT; i++) {
         let len = AO_SEGMENTS[i];
         tau += extinction_at(x + (s + 0.5 * len) * dir) * len;
         if tau >= TAU_OPAQUE {
@@ -55,8 +60,8 @@ fn ambient_occlusion(x: vec3f) -> f32 {
         return 1.0;
     }
     var open = 0.0;
-    for (var i = 0u; i < 6u; i++) {
+    for (var i = 0u; i < AO_DIRECTION_COUNT; i++) {
         open += transmittance(occlusion_depth(x, AO_DIRECTIONS[i]));
     }
-    return open / 6.0;
+    return open / f32(AO_DIRECTION_COUNT);
 }

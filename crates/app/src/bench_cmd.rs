@@ -16,8 +16,8 @@ use crate::render_cmd::{Backend, rayon_threads};
 pub struct BenchArgs {
     #[command(flatten)]
     scene: SceneArgs,
-    /// Comma-separated methods to time, in order.
-    #[arg(long, default_value = "phong,l1,l2", value_delimiter = ',')]
+    /// Comma-separated methods to time, in order (default: all of phong, l1, l2-paper, l2).
+    #[arg(long, value_delimiter = ',')]
     methods: Vec<String>,
     /// Where to render.
     #[arg(long, value_enum, default_value = "gpu")]
@@ -53,15 +53,18 @@ pub fn stats(ms: &[f64]) -> (f64, f64, f64) {
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
-    let methods = args
-        .methods
-        .iter()
-        .map(|m| {
-            Method::from_name(m.trim()).ok_or_else(|| {
-                anyhow::anyhow!("--methods: unknown method {m:?}; use phong, l1, l2")
+    let methods = match args.methods.is_empty() {
+        true => Method::ALL.to_vec(),
+        false => args
+            .methods
+            .iter()
+            .map(|m| {
+                Method::from_name(m.trim()).ok_or_else(|| {
+                    anyhow::anyhow!("--methods: unknown method {m:?}; use {}", Method::names())
+                })
             })
-        })
-        .collect::<Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>>>()?,
+    };
     if args.frames == 0 {
         bail!("--frames must be at least 1");
     }

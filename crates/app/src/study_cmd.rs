@@ -11,7 +11,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use lumivol_core::compare::{Comparison, compare};
-use lumivol_core::demo::{demo_scene, tf_pairs};
+use lumivol_core::demo::{MNI_T1_STEP_WINDOW, demo_scene, tf_pairs};
 use lumivol_core::load::load_volume;
 use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
@@ -47,10 +47,6 @@ pub struct StudyArgs {
     #[arg(long)]
     ambient: Option<f32>,
 }
-
-/// The study's window on the MNI T1 (u8): the step TFs' edge (s 0.3–0.36) then falls at
-/// 180–186, the grey/white-matter boundary.
-const MNI_T1_WINDOW: [f32; 2] = [150.0, 250.0];
 
 /// Added to the scene's seed for the path tracer's own rows, so that they do not reuse
 /// the ground truth's random streams.
@@ -114,9 +110,7 @@ fn scenes(args: &StudyArgs) -> Result<Vec<(String, Scene)>> {
                     let mut s = base.clone();
                     s.volumes[0].transfer_function = a;
                     s.volumes[1].transfer_function = b;
-                    // The T1's white matter (u8 values 180–230) as the TF's step, so the
-                    // brain shows its structure instead of one saturated blob.
-                    s.volumes[0].window = MNI_T1_WINDOW;
+                    s.volumes[0].window = MNI_T1_STEP_WINDOW;
                     out.push((format!("mni-{}", &label[..2]), s));
                 }
             }

@@ -141,6 +141,11 @@ fn mni_scene() -> Result<Scene> {
     Ok(scene)
 }
 
+/// The window on the MNI T1 (u8) for the step TFs of [`tf_pairs`]: their edge (s 0.3–0.36)
+/// then falls at raw 180–186, the grey/white-matter boundary, so the brain shows its
+/// structure; the demo's own [0, 110] saturates about 92 % of the brain's voxels.
+pub const MNI_T1_STEP_WINDOW: [f32; 2] = [150.0, 250.0];
+
 /// A transfer function over `s`: zero below 0.3, `opacity` and scatter fraction `beta`
 /// above 0.36 (the benchmark's and study's building block).
 pub fn step_tf(color: [f32; 3], opacity: f32, beta: f32) -> TransferFunction {

@@ -18,7 +18,7 @@ use crate::march::{LightSample, Source, shade_sample};
 use crate::prepared::PreparedScene;
 use crate::sample::VolumeSample;
 use crate::shading::phase_split;
-use crate::shadow::{TAU_OPAQUE, ambient_occlusion, shadow_depth, transmittance};
+use crate::shadow::{TAU_OPAQUE, shadowed_light, transmittance};
 
 /// Scale of the multiple-scattering gain `G` at `g = 0` (fitted with the `fit_ms`
 /// example on media that are not the study's; see `docs/method.md`).
@@ -41,12 +41,7 @@ pub const MS_TAU_STOP: f32 = TAU_OPAQUE / MS_KAPPA_MIN;
 /// The shadow ray to [`MS_TAU_STOP`] and the ambient occlusion at `x`.
 #[inline]
 pub fn light_sample(scene: &PreparedScene, x: Vec3, sigma: f32) -> LightSample {
-    let tau = shadow_depth(scene, x, scene.light_dir, sigma, MS_TAU_STOP);
-    LightSample {
-        transmittance: transmittance(tau),
-        optical_depth: tau,
-        occlusion: ambient_occlusion(scene, x),
-    }
+    shadowed_light(scene, x, sigma, MS_TAU_STOP)
 }
 
 /// The multiple-scattering gain `G` and attenuation `κ` (units of σ) of one colour

@@ -249,9 +249,9 @@ pub fn shade_step(
     let light = light_sample(scene, method, xf, sigma);
     let (rate, carry) = match (method.shadows(), dominant) {
         (true, Some(d)) => {
-            let rate = in_step_rate(&d, ray.dir, scene.light_dir, sigma, carry);
-            let entry = surface_ratio(&d, ray.dir, scene.light_dir).filter(|_| moved);
-            (rate, entry.unwrap_or(carry))
+            let ratio = surface_ratio(&d, ray.dir, scene.light_dir);
+            let rate = in_step_rate(d.surfaceness, ratio, sigma, carry);
+            (rate, ratio.filter(|_| moved).unwrap_or(carry))
         }
         _ => (0.0, carry),
     };
@@ -269,8 +269,7 @@ pub fn shade_step(
 /// over the step, `k` being the in-step `rate`.
 #[inline]
 pub fn emit(vs: &VolumeSample, s: &Source, sigma: f32, rate: f32, length: f32) -> Vec3 {
-    // Light may grow along a step (rate < 0) but never faster than the matter hides it.
-    let share = |x: f32| step_integral(x.max(0.0), length);
+    let share = |x: f32| step_integral(x, length);
     let ms_share = Vec3::new(
         share(sigma + s.ms_rate.x * rate),
         share(sigma + s.ms_rate.y * rate),
@@ -331,22 +330,17 @@ pub fn surface_ratio(vs: &VolumeSample, dir: Vec3, to_light: Vec3) -> Option<f32
     })
 }
 
-/// How fast (per mm along the view ray `dir`) the optical depth to the light grows
-/// inside a step of extinction `sigma`: `σ·(m·r + (1 − m)·r_fallback)`, with `r` the
-/// [`surface_ratio`] of the dominant volume's sample `vs` (surfaceness `m`) and
-/// `fallback` the ratio of the last surface the ray entered, or `−d·l` before any (the
-/// matter taken to lie towards the light).
+/// How fast (per mm along the view ray) the optical depth to the light grows inside a
+/// step of extinction `sigma`: `σ·(m·r + (1 − m)·r_fallback)`, with `ratio` the
+/// [`surface_ratio`] of the dominant volume's sample (surfaceness `m`; the fallback
+/// where it has none) and `fallback` the ratio of the last surface the ray entered, or
+/// `−d·l` before any (the matter taken to lie towards the light). Never negative: light
+/// that would grow along the step is held constant, so `T_l` never exceeds its value at
+/// the front.
 #[inline]
-pub fn in_step_rate(
-    vs: &VolumeSample,
-    dir: Vec3,
-    to_light: Vec3,
-    sigma: f32,
-    fallback: f32,
-) -> f32 {
-    let m = vs.surfaceness;
-    let r = surface_ratio(vs, dir, to_light).unwrap_or(fallback);
-    // Light that would grow along the step is held constant: T_l never exceeds 1.
+pub fn in_step_rate(surfaceness: f32, ratio: Option<f32>, sigma: f32, fallback: f32) -> f32 {
+    let m = surfaceness;
+    let r = ratio.unwrap_or(fallback);
     (sigma * (m * r + (1.0 - m) * fallback)).max(0.0)
 }
 
@@ -433,8 +427,11 @@ mod tests {
         let d = Vec3::new(0.6, 0.0, -0.8);
         let l = Vec3::new(0.0, 0.6, 0.8);
         let iso = -d.dot(l);
-        assert!((in_step_rate(&vs, d, l, 9.0, iso) - 9.0 * 0.8 / 0.8).abs() < 1e-5);
+        let ratio = surface_ratio(&vs, d, l);
+        assert!((in_step_rate(vs.surfaceness, ratio, 9.0, iso) - 9.0 * 0.8 / 0.8).abs() < 1e-5);
         vs.surfaceness = 0.0;
-        assert!((in_step_rate(&vs, d, l, 9.0, iso) - 9.0 * 0.64).abs() < 1e-5);
+        assert!((in_step_rate(vs.surfaceness, ratio, 9.0, iso) - 9.0 * 0.64).abs() < 1e-5);
+        // Light that would grow along the step is held.
+        assert_eq!(in_step_rate(0.0, None, 9.0, -0.5), 0.0);
     }
 }

@@ -8,6 +8,7 @@
 use glam::Vec3;
 
 use crate::camera::Ray;
+use crate::march::LightSample;
 use crate::prepared::PreparedScene;
 use crate::traversal::{empty_skip, extinction_at, last_exit};
 
@@ -74,6 +75,19 @@ pub fn shadow_depth(
         h = (2.0 * h).min(ds);
     }
     tau
+}
+
+/// The light of every shadowed method at world point `x` (extinction `sigma` there): the
+/// shadow ray to the light, stopping once its optical depth passes `tau_stop`, and the
+/// ambient occlusion at `x`.
+#[inline]
+pub fn shadowed_light(scene: &PreparedScene, x: Vec3, sigma: f32, tau_stop: f32) -> LightSample {
+    let tau = shadow_depth(scene, x, scene.light_dir, sigma, tau_stop);
+    LightSample {
+        transmittance: transmittance(tau),
+        optical_depth: tau,
+        occlusion: ambient_occlusion(scene, x),
+    }
 }
 
 /// `e^{−τ}`, and 0 past [`TAU_OPAQUE`] (where the shadow ray stopped early).

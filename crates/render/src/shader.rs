@@ -109,6 +109,8 @@ pub fn constants(method: Method) -> String {
         .iter()
         .map(|d| format!("vec3f({:?}, {:?}, {:?})", d[0], d[1], d[2]))
         .collect();
+    s += &u("AO_DIRECTION_COUNT", dirs.len() as u32);
+    s += &u("AO_SEGMENT_COUNT", shadow::AO_SEGMENTS.len() as u32);
     s += &format!(
         "const AO_DIRECTIONS = array<vec3f, {}>({});\n",
         dirs.len(),
@@ -184,10 +186,10 @@ fn sample_point(volumes: usize) -> String {
     var rate = 0.0;
     var next_carry = carry;
     if METHOD_SHADOWS && dom.valid {{
-        rate = in_step_rate(dom, dir, scene.light_dir, sigma, carry);
-        let entry = surface_ratio(dom, dir, scene.light_dir);
-        if moved && entry >= 0.0 {{
-            next_carry = entry;
+        let ratio = surface_ratio(dom, dir, scene.light_dir);
+        rate = in_step_rate(dom.surfaceness, ratio, sigma, carry);
+        if moved && ratio >= 0.0 {{
+            next_carry = ratio;
         }}
     }}
     var emitted = vec3f(0.0);
