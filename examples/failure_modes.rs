@@ -143,7 +143,14 @@ fn main() {
         .unwrap_or(256);
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/failure-modes");
     std::fs::create_dir_all(&dir).unwrap();
-    println!("| case | what | Phong | L1 | L2 | ground-truth noise |\n|---|---|---|---|---|---|");
+    let labels: String = Method::ALL
+        .iter()
+        .map(|m| format!(" {} |", m.label()))
+        .collect();
+    println!(
+        "| case | what |{labels} ground-truth noise |\n|---|---|{}---|",
+        "---|".repeat(Method::ALL.len())
+    );
     for (name, what, scene) in cases() {
         let p = PreparedScene::new(&scene);
         let gt = render_path(&p, PathSettings { spp, max_depth: 0 }, W, H, &|_| {});
@@ -167,16 +174,19 @@ fn main() {
             );
             (e2 / m2.max(1e-30)).sqrt()
         };
-        let diff = imgs[2].error_map(&gt.mean, 4.0);
-        Image::hstack(&[&gt.mean, &imgs[0], &imgs[1], &imgs[2], &diff])
+        let l2 = Method::ALL.iter().position(|&m| m == Method::L2).unwrap();
+        let diff = imgs[l2].error_map(&gt.mean, 4.0);
+        let strip: Vec<&Image> = std::iter::once(&gt.mean)
+            .chain(&imgs)
+            .chain(std::iter::once(&diff))
+            .collect();
+        Image::hstack(&strip)
             .save(&dir.join(format!("{name}.png")))
             .unwrap();
-        println!(
-            "| {name} | {what} | {:.1} % | {:.1} % | {:.1} % | {:.1} % |",
-            100.0 * err[0],
-            100.0 * err[1],
-            100.0 * err[2],
-            100.0 * noise
-        );
+        let cols: String = err
+            .iter()
+            .map(|e| format!(" {:.1} % |", 100.0 * e))
+            .collect();
+        println!("| {name} | {what} |{cols} {:.1} % |", 100.0 * noise);
     }
 }

@@ -47,8 +47,12 @@ impl Default for ViewArgs {
 pub fn run(args: ViewArgs) -> Result<()> {
     let scene = args.scene.scene()?;
     let mut state = ViewerState::new(scene);
-    state.method = crate::render_cmd::to_method(args.method)
-        .ok_or_else(|| anyhow!("--method path is not interactive; use phong, l1 or l2"))?;
+    state.method = crate::render_cmd::to_method(args.method).ok_or_else(|| {
+        anyhow!(
+            "--method path is not interactive; use {}",
+            lumivol_core::Method::names()
+        )
+    })?;
     let plan = args.screenshot.map(|path| ScreenshotPlan {
         path,
         after_frames: args.frames.max(1),
