@@ -453,7 +453,7 @@ fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
         .y_label_formatter(&|v| format!("{:.0} %", 100.0 * v))
         .x_labels(4)
         .x_label_formatter(&|v| decade_label(*v))
-        .x_desc("frame time, ms (GPU for Phong/L1/L2, CPU for the path tracer)")
+        .x_desc("frame time, ms (GPU for the interactive methods, CPU for the path tracer)")
         .y_desc("relRMSE")
         .draw()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
