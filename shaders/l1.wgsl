@@ -1,5 +1,5 @@
 // L1: shadow rays through all volumes and an occluded ambient (single scattering).
-// One thread per pixel. Twin: lumivol_core::l1.
+// Twin: lumivol_core::l1.
 #import constants
 #import bindings
 #import math
@@ -13,11 +13,6 @@
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     return shadowed_light(x, sigma, TAU_OPAQUE);
-}
-
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) id: vec3u) {
-    march_pixel(id.xy);
 }
 
 #per_volume

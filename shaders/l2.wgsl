@@ -1,5 +1,5 @@
 // L2: L1 plus the multiple-scattering closure from the shadow ray's optical depth.
-// One thread per pixel. Twin: lumivol_core::l2 (model in docs/method.md).
+// Twin: lumivol_core::l2 (model in docs/method.md).
 #import constants
 #import bindings
 #import math
@@ -41,11 +41,6 @@ fn l2_source(vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
     s.ms_rate = kappa;
     s.ambient += a * scene.ambient * gain * (light.occlusion * scatter / 2.0);
     return s;
-}
-
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) id: vec3u) {
-    march_pixel(id.xy);
 }
 
 #per_volume

@@ -1,4 +1,4 @@
-// The paper's L2: L1 plus the gradient-guided scatter samples. One thread per pixel.
+// The paper's L2: L1 plus the gradient-guided scatter samples.
 // Twin: lumivol_core::l2_paper.
 #import constants
 #import bindings
@@ -29,11 +29,6 @@ fn scatter_contribution(vs: VolumeSample, g_hat: vec3f, has_g: bool, sk: VolumeS
     }
     let atten = exp(-0.5 * (vs.material.sigma + sk.material.sigma) * r);
     return sk.material.albedo * atten * hg_phase(c, g);
-}
-
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) id: vec3u) {
-    march_pixel(id.xy);
 }
 
 #per_volume

@@ -1,4 +1,4 @@
-// Phong: local shading, no shadows. One thread per pixel. Twin: lumivol_core::phong.
+// Phong: local shading, no shadows. Twin: lumivol_core::phong.
 #import constants
 #import bindings
 #import math
@@ -12,11 +12,6 @@
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     return LightSample(1.0, 0.0, 1.0);
-}
-
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) id: vec3u) {
-    march_pixel(id.xy);
 }
 
 #per_volume

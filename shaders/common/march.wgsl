@@ -130,3 +130,9 @@ fn march_pixel(id: vec2u) {
     let jitter = pixel_jitter(scene.seed, id.x, id.y);
     textureStore(output, id, encode_output(march_ray(scene.cam_origin, dir, jitter)));
 }
+
+// Every kernel's entry point: one thread per pixel in 8×8 workgroups.
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3u) {
+    march_pixel(id.xy);
+}
