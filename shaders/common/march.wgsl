@@ -61,13 +61,35 @@ fn dominant(a: VolumeSample, b: VolumeSample) -> VolumeSample {
     return a;
 }
 
-fn emit(vs: VolumeSample, s: Source, sigma: f32, rate: f32, length: f32) -> vec3f {
-    let ms_share = vec3f(
-        step_integral(sigma + s.ms_rate.x * rate, length),
-        step_integral(sigma + s.ms_rate.y * rate, length),
-        step_integral(sigma + s.ms_rate.z * rate, length),
-    );
-    return vs.material.sigma * (s.light * step_integral(sigma + rate, length) + s.ms * ms_share + s.ambient * step_integral(sigma, length));
+// Twin: lumivol_core::march::StepShares.
+struct StepShares {
+    sigma: f32,
+    rate: f32,
+    length: f32,
+    ambient: f32,
+    light: f32,
+}
+
+fn step_shares(sigma: f32, rate: f32, length: f32) -> StepShares {
+    let ambient = step_integral(sigma, length);
+    var light = ambient;
+    if rate != 0.0 {
+        light = step_integral(sigma + rate, length);
+    }
+    return StepShares(sigma, rate, length, ambient, light);
+}
+
+fn emit(vs: VolumeSample, s: Source, shares: StepShares) -> vec3f {
+    var e = s.light * shares.light;
+    if any(s.ms != vec3f(0.0)) {
+        let ms_share = vec3f(
+            step_integral(shares.sigma + s.ms_rate.x * shares.rate, shares.length),
+            step_integral(shares.sigma + s.ms_rate.y * shares.rate, shares.length),
+            step_integral(shares.sigma + s.ms_rate.z * shares.rate, shares.length),
+        );
+        e += s.ms * ms_share;
+    }
+    return vs.material.sigma * (e + s.ambient * shares.ambient);
 }
 
 struct Accum {

@@ -255,30 +255,61 @@ pub fn shade_step(
         }
         _ => (0.0, carry),
     };
+    let shares = step_shares(sigma, rate, length);
     let mut emitted = Vec3::ZERO;
     for (i, vs) in samples.iter().enumerate() {
         let Some(vs) = vs else { continue };
         let s = source(scene, method, i, x, vs, to_eye, &light);
-        emitted += emit(vs, &s, sigma, rate, length);
+        emitted += emit(vs, &s, &shares);
     }
     (emitted, carry)
 }
 
-/// What volume sample `vs` with source `s` emits over a step of `length` mm and total
-/// extinction `sigma`: `σᵢ·(light·∫e^{−(σ+k)u} + ms·∫e^{−(σ+κk)u} + ambient·∫e^{−σu})`
-/// over the step, `k` being the in-step `rate`.
+/// What every volume of one step shares: the step's total extinction `sigma` (per mm),
+/// in-step `rate` (per mm) and `length` (mm), and the two integrals all volumes use,
+/// computed once per step: `∫e^{−σu}` (ambient) and `∫e^{−(σ+k)u}` (light).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepShares {
+    /// Total extinction of the step, per mm.
+    pub sigma: f32,
+    /// In-step rate `k` of the light's attenuation, per mm.
+    pub rate: f32,
+    /// Step length, mm.
+    pub length: f32,
+    /// `∫₀ᴸ e^{−σu} du`, mm.
+    pub ambient: f32,
+    /// `∫₀ᴸ e^{−(σ+k)u} du`, mm (the ambient's when `k = 0`, as for Phong).
+    pub light: f32,
+}
+
+/// The [`StepShares`] of a step.
 #[inline]
-pub fn emit(vs: &VolumeSample, s: &Source, sigma: f32, rate: f32, length: f32) -> Vec3 {
-    let share = |x: f32| step_integral(x, length);
-    let ms_share = Vec3::new(
-        share(sigma + s.ms_rate.x * rate),
-        share(sigma + s.ms_rate.y * rate),
-        share(sigma + s.ms_rate.z * rate),
-    );
-    vs.material.sigma
-        * (s.light * share(sigma + rate)
-            + s.ms * ms_share
-            + s.ambient * step_integral(sigma, length))
+pub fn step_shares(sigma: f32, rate: f32, length: f32) -> StepShares {
+    let ambient = step_integral(sigma, length);
+    let light = match rate == 0.0 {
+        true => ambient,
+        false => step_integral(sigma + rate, length),
+    };
+    StepShares {
+        sigma,
+        rate,
+        length,
+        ambient,
+        light,
+    }
+}
+
+/// What volume sample `vs` with source `s` emits over the step of `shares`:
+/// `σᵢ·(light·∫e^{−(σ+k)u} + ms·∫e^{−(σ+κk)u} + ambient·∫e^{−σu})`; the per-channel
+/// multiple-scattering integrals only where there is multiply scattered light (L2).
+#[inline]
+pub fn emit(vs: &VolumeSample, s: &Source, shares: &StepShares) -> Vec3 {
+    let mut e = s.light * shares.light;
+    if s.ms != Vec3::ZERO {
+        let share = |kappa: f32| step_integral(shares.sigma + kappa * shares.rate, shares.length);
+        e += s.ms * Vec3::new(share(s.ms_rate.x), share(s.ms_rate.y), share(s.ms_rate.z));
+    }
+    vs.material.sigma * (e + s.ambient * shares.ambient)
 }
 
 /// The method's light at world point `x` (a step's front) with extinction `sigma` there.

@@ -166,7 +166,7 @@ fn sample_point(volumes: usize) -> String {
     });
     let emit = each(&|k| {
         format!(
-            "    if vs{k}.valid {{ emitted += emit(vs{k}, source_{k}(x, vs{k}, -dir, light), sigma, rate, length); }}\n"
+            "    if vs{k}.valid {{ emitted += emit(vs{k}, source_{k}(x, vs{k}, -dir, light), shares); }}\n"
         )
     });
     format!(
@@ -192,6 +192,7 @@ fn sample_point(volumes: usize) -> String {
             next_carry = ratio;
         }}
     }}
+    let shares = step_shares(sigma, rate, length);
     var emitted = vec3f(0.0);
 {emit}    return PointSample(sigma, emitted, length, next_carry);
 }}
