@@ -77,8 +77,10 @@ fn method_and_quality(ui: &mut egui::Ui, state: &mut ViewerState) {
                 .text("shadow step mm"),
         )
         .changed();
+    // Only the methods that take scatter samples offer the slider.
+    let samples = egui::Slider::new(&mut st.max_scatter_samples, 0..=15).text("scatter samples");
     changed |= ui
-        .add(egui::Slider::new(&mut st.max_scatter_samples, 0..=15).text("scatter samples"))
+        .add_enabled(state.method.uses_scatter_samples(), samples)
         .changed();
     changed |= ui
         .add(egui::Slider::new(&mut st.hg_g, -0.99..=0.99).text("HG g"))
