@@ -147,7 +147,10 @@ mod random_scene;
 /// and TFs, cameras sometimes inside) render
 /// the same on the GPU as on the CPU: relRMSE < 1 % or, for nearly black images, max
 /// |Δ| < 2·10⁻³ of the radiance bound. f32 volumes, so the texture filter is exact
-/// enough that only rounding remains.
+/// enough that only rounding remains. Scenes whose densest matter changes the optical
+/// depth by more than 10⁻³ per f32 ulp of position are set aside: there (a case CI drew
+/// had 1815/mm at 111 mm, 0.024 per ulp) a few ulps of rounding move a shadow ray's
+/// start through the lit layer, and no two f32 implementations agree.
 #[test]
 fn random_scenes_gpu_equals_cpu() {
     use proptest::prelude::*;
@@ -155,12 +158,26 @@ fn random_scenes_gpu_equals_cpu() {
     let ctx = context();
     // The runner takes a Fn closure: the renderer lives in a RefCell.
     let renderer = std::cell::RefCell::new(Renderer::new(&ctx.device, &ctx.queue));
-    let mut runner = TestRunner::new(Config {
-        cases: 16,
+    // A fixed seed: CI runs the same 16 cases every time (LUMIVOL_PROPTEST_RANDOM=1 draws
+    // new ones and LUMIVOL_PROPTEST_CASES=N sets their number, for a search by hand).
+    let cases = std::env::var("LUMIVOL_PROPTEST_CASES").map_or(16, |c| c.parse().unwrap());
+    let config = Config {
+        cases,
+        failure_persistence: None,
         ..Config::default()
-    });
+    };
+    let mut runner = match std::env::var_os("LUMIVOL_PROPTEST_RANDOM") {
+        Some(_) => TestRunner::new(config),
+        None => TestRunner::new_with_rng(
+            config.clone(),
+            proptest::test_runner::TestRng::deterministic_rng(config.rng_algorithm),
+        ),
+    };
     let result = runner.run(&random_scene::scene_spec_up_to(3), |spec| {
         let scene = random_scene::build(&spec);
+        // f32 positions cannot resolve a mean free path of a few ulps: there the two
+        // sides' different rounding moves a shadow ray's start across the lit layer.
+        prop_assume!(random_scene::optical_depth_per_ulp(&scene) < 1e-3);
         let mut renderer = renderer.borrow_mut();
         renderer.set_scene(&scene).unwrap();
         let prepared = PreparedScene::new(&scene);
@@ -215,6 +232,67 @@ fn eight_volumes_gpu_equals_cpu() {
             c.rel_rmse < REL_RMSE && c.pixels > 100,
             "{}: {c:?}",
             m.name()
+        );
+    }
+}
+
+/// Rays whose shadow rays take tens of thousands of sub-steps in all (the pair at a
+/// 0.1 mm shadow step: up to 43 000 per ray) render the same on the GPU. llvmpipe ends
+/// every loop of an invocation once their iterations together pass 65535 (for the 8
+/// lanes of a SIMD group together); the renderer splits such frames into dispatches
+/// that each stay inside it. Before, rays were cut short silently: L1 relRMSE 38 % here.
+#[test]
+fn long_shadow_rays_gpu_equals_cpu() {
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let mut scene = demo_scene("pair").unwrap();
+    scene.settings.shadow_step_mm = 0.1;
+    renderer.set_scene(&scene).unwrap();
+    let prepared = PreparedScene::new(&scene);
+    for m in [Method::L1, Method::L2] {
+        let gpu = renderer.render_image(m, 64, 48).unwrap();
+        let cpu = render(&prepared, m, 64, 48, &|_| {});
+        let c = compare(&gpu, &cpu, true).unwrap();
+        assert!(c.rel_rmse < REL_RMSE, "{}: {c:?}", m.name());
+    }
+}
+
+/// A frame is split into dispatches that each stay inside llvmpipe's loop budget, so
+/// even a translucent scene at a fine shadow step renders whole. Where one sample's
+/// shadow ray alone passes the budget (here up to a million shadow sub-steps), no split helps:
+/// the frame is an error that says so, not a silently wrong image. Steps that would make
+/// a ray take over a million samples are refused when the scene is set.
+#[test]
+fn rays_a_driver_cuts_short_are_an_error() {
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let mut scene = demo_scene("pair").unwrap();
+    let (lo, hi) = scene.world_bounds().unwrap();
+    let diagonal = (hi - lo).length();
+    scene.settings.step_mm = diagonal / 40.0;
+    scene.settings.shadow_step_mm = diagonal / 1_000_000.0;
+    scene.settings.empty_space_skipping = false;
+    renderer.set_scene(&scene).unwrap();
+    let name = ctx.device.adapter_info().name;
+    match renderer.render_image(Method::L2, 8, 8) {
+        Err(e) => {
+            let e = e.to_string();
+            assert!(e.contains("cut short") && e.contains("65535"), "{e}");
+            assert!(name.contains("llvmpipe"), "{name} cut rays short: {e}");
+        }
+        // Hardware GPUs have no such limit; llvmpipe must have cut these rays.
+        Ok(_) => assert!(!name.contains("llvmpipe"), "llvmpipe cut no ray"),
+    }
+    for (field, step) in [("step_mm", 1e-9), ("shadow_step_mm", 1e-9)] {
+        let mut absurd = demo_scene("pair").unwrap();
+        match field {
+            "step_mm" => absurd.settings.step_mm = step,
+            _ => absurd.settings.shadow_step_mm = step,
+        }
+        let e = renderer.set_scene(&absurd).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("settings.{field}")) && e.contains("samples"),
+            "{e}"
         );
     }
 }

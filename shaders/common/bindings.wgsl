@@ -33,6 +33,12 @@ struct Scene {
     shininess: f32,
     // 1: jump over samples where no volume can hold matter (the image is the same).
     empty_space_skipping: u32,
+    // Primary samples one dispatch takes per ray before it stores the ray's state for
+    // the next (0xffffffff: no limit). See lumivol_render::passes.
+    samples_per_pass: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
     // xyz: offset in units of the scatter radius; w: distance falloff.
     pattern: array<vec4f, 15>,
 }
@@ -68,6 +74,24 @@ struct Volume {
 @group(0) @binding(12) var vol6: texture_3d<f32>;
 @group(0) @binding(13) var vol7: texture_3d<f32>;
 @group(0) @binding(14) var output: texture_storage_2d<OUTPUT_FORMAT, write>;
+// How many of the frame's rays a driver cut short: llvmpipe (lavapipe) ends every loop
+// of an invocation once their iterations together pass 65535, silently, so the renderer
+// counts the rays whose march did not end by its own test and reports them.
+@group(0) @binding(15) var<storage, read_write> cut_rays: atomic<u32>;
+var<private> ray_cut: bool;
+
+// A primary ray's march between dispatches. status: 0 not started, 1 marching, 2 done.
+struct MarchState {
+    radiance: vec3f,
+    transmittance: f32,
+    sigma_prev: f32,
+    carry: f32,
+    k: u32,
+    status: u32,
+}
+
+// One per pixel, x fastest; cleared to zeros at the start of every frame.
+@group(0) @binding(16) var<storage, read_write> march_states: array<MarchState>;
 
 // A transfer-function lookup. Twin: lumivol_core::transfer::Material.
 struct Material {

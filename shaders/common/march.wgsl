@@ -105,21 +105,40 @@ fn composite(acc: ptr<function, Accum>, sigma: f32, emitted: vec3f, length: f32)
     (*acc).transmittance *= exp(-sigma * length);
 }
 
-fn march_ray(origin: vec3f, dir: vec3f, jitter: f32) -> vec4f {
+// Twin: lumivol_core::march::march_ray, resumable: the ray continues from `st` and
+// takes at most scene.samples_per_pass samples before it stores where it stopped
+// (llvmpipe's loop limit counts per dispatch, so a long ray takes several).
+fn march_ray(origin: vec3f, dir: vec3f, jitter: f32, st: ptr<function, MarchState>) {
     let span = union_interval(origin, dir);
-    if !(span.x < span.y) {
-        return vec4f(0.0);
+    if (*st).status == 0u {
+        *st = MarchState(vec3f(0.0), 1.0, 0.0, -dot(dir, scene.light_dir), 0u, 1u);
+        if !(span.x < span.y) {
+            (*st).status = 2u;
+        }
+    }
+    if (*st).status == 2u {
+        return;
     }
     let step = scene.step_mm;
-    var acc = Accum(vec3f(0.0), 1.0);
-    var sigma_prev = 0.0;
-    var carry = -dot(dir, scene.light_dir);
-    var k = 0u;
+    var acc = Accum((*st).radiance, (*st).transmittance);
+    var sigma_prev = (*st).sigma_prev;
+    var carry = (*st).carry;
+    var k = (*st).k;
+    var taken = 0u;
+    // Set where the loop ends by one of its own tests, not by a driver's loop limit.
+    var stopped = false;
     loop {
         let t = span.x + (f32(k) + jitter) * step;
         if t > span.y || acc.transmittance < scene.early_termination {
+            (*st).status = 2u;
+            stopped = true;
             break;
         }
+        if taken >= scene.samples_per_pass {
+            stopped = true;
+            break;
+        }
+        taken += 1u;
         let ps = sample_point(origin, dir, t, max(t - step, span.x), sigma_prev, carry);
         carry = ps.carry;
         composite(&acc, ps.sigma, ps.emitted, ps.length);
@@ -131,7 +150,12 @@ fn march_ray(origin: vec3f, dir: vec3f, jitter: f32) -> vec4f {
         }
         sigma_prev = ps.sigma;
     }
-    return vec4f(acc.radiance, 1.0 - acc.transmittance);
+    ray_cut = !stopped;
+    (*st).radiance = acc.radiance;
+    (*st).transmittance = acc.transmittance;
+    (*st).sigma_prev = sigma_prev;
+    (*st).carry = carry;
+    (*st).k = k;
 }
 
 // Twin: lumivol_core::camera::CameraFrame::ray.
@@ -150,7 +174,14 @@ fn march_pixel(id: vec2u) {
     }
     let dir = camera_ray_dir(id.x, id.y);
     let jitter = pixel_jitter(scene.seed, id.x, id.y);
-    textureStore(output, id, encode_output(march_ray(scene.cam_origin, dir, jitter)));
+    let i = id.y * scene.width + id.x;
+    var st = march_states[i];
+    march_ray(scene.cam_origin, dir, jitter, &st);
+    march_states[i] = st;
+    textureStore(output, id, encode_output(vec4f(st.radiance, 1.0 - st.transmittance)));
+    if ray_cut {
+        atomicAdd(&cut_rays, 1u);
+    }
 }
 
 // Every kernel's entry point: one thread per pixel in 8×8 workgroups.

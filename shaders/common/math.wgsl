@@ -44,22 +44,19 @@ fn ray_box_index(m: mat4x4f, dims: vec3f, origin: vec3f, dir: vec3f) -> vec2f {
     let d = (m * vec4f(dir, 0.0)).xyz;
     let lo = vec3f(-0.5);
     let hi = dims - 0.5;
-    var t0 = -BIG;
-    var t1 = BIG;
-    for (var a = 0u; a < 3u; a++) {
-        if abs(d[a]) < 1e-12 {
-            if o[a] < lo[a] || o[a] > hi[a] {
-                return vec2f(1.0, 0.0);
-            }
-            continue;
-        }
-        let inv = 1.0 / d[a];
-        let ta = (lo[a] - o[a]) * inv;
-        let tb = (hi[a] - o[a]) * inv;
-        t0 = max(t0, min(ta, tb));
-        t1 = min(t1, max(ta, tb));
+    // Per axis, without a loop: llvmpipe's loops share one iteration budget
+    // (lumivol_render::passes), and this runs at every empty shadow sub-step.
+    let flat = abs(d) < vec3f(1e-12);
+    if any(flat & ((o < lo) | (o > hi))) {
+        return vec2f(1.0, 0.0);
     }
-    t0 = max(t0, 0.0);
+    let inv = 1.0 / select(d, vec3f(1.0), flat);
+    let ta = (lo - o) * inv;
+    let tb = (hi - o) * inv;
+    let near = select(min(ta, tb), vec3f(-BIG), flat);
+    let far = select(max(ta, tb), vec3f(BIG), flat);
+    let t0 = max(max(max(near.x, near.y), near.z), 0.0);
+    let t1 = min(min(far.x, far.y), far.z);
     if t0 < t1 {
         return vec2f(t0, t1);
     }
@@ -69,18 +66,14 @@ fn ray_box_index(m: mat4x4f, dims: vec3f, origin: vec3f, dir: vec3f) -> vec2f {
 // Distance (world mm) from index point p to the faces of its majorant brick, clipped
 // to the box, along index-space direction d. Twin: lumivol_core::traversal::brick_exit.
 fn brick_exit(dims: vec3f, bricks: vec3u, p: vec3f, d: vec3f) -> f32 {
-    var t = BIG;
-    for (var a = 0u; a < 3u; a++) {
-        let b = f32(clamp(i32(floor(p[a] / BRICK)), 0, i32(bricks[a]) - 1));
-        let lo = select(b * BRICK, -0.5, b == 0.0);
-        let hi = min((b + 1.0) * BRICK, dims[a] - 0.5);
-        if d[a] > 1e-12 {
-            t = min(t, (hi - p[a]) / d[a]);
-        } else if d[a] < -1e-12 {
-            t = min(t, (lo - p[a]) / d[a]);
-        }
-    }
-    return max(t, 0.0);
+    let b = vec3f(clamp(vec3i(floor(p / BRICK)), vec3i(0), vec3i(bricks) - 1));
+    let lo = select(b * BRICK, vec3f(-0.5), b == vec3f(0.0));
+    let hi = min((b + 1.0) * BRICK, dims - 0.5);
+    let up = d > vec3f(1e-12);
+    let down = d < vec3f(-1e-12);
+    let safe = select(d, vec3f(1.0), !(up | down));
+    let ta = select(select(vec3f(BIG), (lo - p) / safe, down), (hi - p) / safe, up);
+    return max(min(min(ta.x, ta.y), ta.z), 0.0);
 }
 
 // The first sample index of the grid start + (k + jitter)·step at or beyond t_target

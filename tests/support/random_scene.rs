@@ -226,3 +226,23 @@ pub fn radiance_bound(scene: &Scene) -> f32 {
     (e * (hg_max.max(brdf_max) + hg_max + g_ms / (4.0 * PI)) + amb * (1.0 + g_ms / 2.0)) * 1.0001
         + 1e-6
 }
+
+/// How much the optical depth changes per f32 ulp of position at the densest matter:
+/// the largest extinction (per mm, majorant grids) times the ulp at the largest world
+/// coordinate of the camera and the volumes' boxes. Near 1, rounding alone decides
+/// whether a shadow ray starts inside or outside a lit layer.
+pub fn optical_depth_per_ulp(scene: &Scene) -> f32 {
+    let prepared = lumivol_core::prepared::PreparedScene::new(scene);
+    let sigma = prepared
+        .volumes
+        .iter()
+        .flat_map(|v| v.majorant.max_sigma.iter().copied())
+        .fold(0.0, f32::max);
+    let (lo, hi) = scene.world_bounds().unwrap();
+    let r = Vec3::from(scene.camera.position)
+        .abs()
+        .max(lo.abs())
+        .max(hi.abs())
+        .max_element();
+    sigma * r * f32::EPSILON
+}

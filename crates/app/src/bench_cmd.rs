@@ -72,6 +72,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if let Some(s) = args.step_mm {
         scene.settings.step_mm = s;
         scene.settings.validate()?;
+        scene.check_samples_per_ray()?;
     }
     if args.no_empty_skip {
         scene.settings.empty_space_skipping = false;

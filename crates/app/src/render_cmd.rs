@@ -114,6 +114,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     scene.settings.validate()?;
     scene.light.validate()?;
+    scene.check_samples_per_ray()?;
     let (w, h) = args.size;
     let volumes = scene.volumes.iter().filter(|v| v.visible).count();
     if args.backend == Backend::Gpu {

@@ -87,6 +87,9 @@ impl SceneVolume {
     }
 }
 
+/// The most samples one ray may take along its primary or shadow march.
+pub const MAX_SAMPLES_PER_RAY: u32 = 1 << 20;
+
 /// A window must be two finite values with `lo < hi`; the error names `volumes[index].window`.
 pub fn check_window(index: usize, [lo, hi]: [f32; 2]) -> Result<()> {
     if lo.is_finite() && hi.is_finite() && hi > lo {
@@ -210,6 +213,33 @@ impl Scene {
         }
         self.camera.validate()?;
         self.light.validate()?;
-        self.settings.validate()
+        self.settings.validate()?;
+        self.check_samples_per_ray()
+    }
+
+    /// Refuses steps so short against the scene that one ray would take more than
+    /// [`MAX_SAMPLES_PER_RAY`] samples: a frame that would not end, not an image.
+    pub fn check_samples_per_ray(&self) -> Result<()> {
+        let Some((lo, hi)) = self.world_bounds() else {
+            return Ok(());
+        };
+        let diagonal = (hi - lo).length();
+        let steps = [
+            ("settings.step_mm", self.settings.step_mm),
+            ("settings.shadow_step_mm", self.settings.shadow_step_mm),
+        ];
+        for (name, step) in steps {
+            let samples = diagonal / step;
+            if samples.is_nan() || samples > MAX_SAMPLES_PER_RAY as f32 {
+                return Err(Error::invalid(
+                    name,
+                    format!(
+                        "{step} mm across the scene's {diagonal:.1} mm is {samples:.3e} samples \
+                         per ray, over the limit of {MAX_SAMPLES_PER_RAY}"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }

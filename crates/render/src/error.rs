@@ -39,4 +39,24 @@ pub enum RenderError {
     /// A GPU operation failed (readback, validation).
     #[error("GPU error: {0}")]
     Gpu(String),
+    /// The driver ended some rays' loops early, so their pixels are wrong.
+    #[error(
+        "{rays} ray(s) of the frame were cut short by {adapter}'s loop limit (llvmpipe ends \
+         every loop of a shader invocation once their iterations together pass 65535), so \
+         the image is incomplete; use a longer step or shadow step, or a hardware GPU"
+    )]
+    RaysCut { rays: u32, adapter: String },
+    /// A frame would take more dispatches than allowed on a driver with a loop limit.
+    #[error(
+        "this frame needs {passes} dispatches on {adapter} (its loop limit bounds the \
+         samples per dispatch), over the limit of {max}; use a longer step or shadow step"
+    )]
+    TooManyPasses {
+        passes: u32,
+        max: u32,
+        adapter: String,
+    },
+    /// The scene fails validation (a window with lo ≥ hi, a NaN setting, …).
+    #[error("invalid scene: {0}")]
+    InvalidScene(String),
 }

@@ -36,6 +36,9 @@ pub struct SceneUniform {
     pub shininess: f32,
     /// 1 to jump over samples where no volume can hold matter.
     pub empty_space_skipping: u32,
+    /// Primary samples per ray and dispatch (`u32::MAX`: no limit); see [`crate::passes`].
+    pub samples_per_pass: u32,
+    pub _pad: [u32; 3],
     /// Offset (units of the scatter radius) and falloff of each pattern point.
     pub pattern: [[f32; 4]; 15],
 }
@@ -99,6 +102,8 @@ impl SceneUniform {
             specular: s.specular,
             shininess: s.shininess,
             empty_space_skipping: s.empty_space_skipping as u32,
+            samples_per_pass: u32::MAX,
+            _pad: [0; 3],
             pattern,
         }
     }
@@ -138,9 +143,67 @@ impl VolumeUniform {
 mod tests {
     use super::*;
 
+    use crate::shader::{OutputFormat, compose};
+    use lumivol_core::Method;
+    use std::mem::{offset_of, size_of};
+
+    /// The span and `(member, offset)` list of WGSL struct `name`, as naga lays it out.
+    fn wgsl_struct(name: &str) -> (u32, Vec<(String, u32)>) {
+        let src = compose(Method::L2, OutputFormat::Rgba32Float, 1);
+        let module = naga::front::wgsl::parse_str(&src).unwrap();
+        let ty = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no WGSL struct {name}"))
+            .1;
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("{name} is not a struct");
+        };
+        let members = members
+            .iter()
+            .map(|m| (m.name.clone().unwrap(), m.offset))
+            .collect();
+        (*span, members)
+    }
+
+    /// Every WGSL member (padding aside) sits at the offset of the Rust field of the same
+    /// name, and the two structs have one size: the layout is read from the WGSL by
+    /// naga, not written down twice.
+    fn assert_layout(name: &str, size: usize, rust: &[(&str, usize)]) {
+        let (span, members) = wgsl_struct(name);
+        assert_eq!(span as usize, size, "{name}: WGSL span against Rust size");
+        for (m, offset) in members.iter().filter(|(m, _)| !m.starts_with('_')) {
+            let r = rust.iter().find(|(f, _)| f == m);
+            let r = r.unwrap_or_else(|| panic!("{name}.{m} has no Rust field"));
+            assert_eq!(*offset as usize, r.1, "{name}.{m}");
+        }
+        let named = members.iter().filter(|(m, _)| !m.starts_with('_')).count();
+        assert_eq!(named, rust.len(), "{name}: fields on the two sides");
+    }
+
+    macro_rules! offsets {
+        ($t:ty: $($f:ident),*) => { &[$((stringify!($f), offset_of!($t, $f))),*] };
+    }
+
     #[test]
-    fn sizes_match_the_wgsl_layout() {
-        assert_eq!(std::mem::size_of::<SceneUniform>(), 144 + 15 * 16);
-        assert_eq!(std::mem::size_of::<VolumeUniform>(), 160);
+    fn rust_structs_match_the_wgsl_layout() {
+        assert_layout(
+            "Scene",
+            size_of::<SceneUniform>(),
+            offsets!(SceneUniform: cam_origin, tan_half_fov, cam_forward, width, cam_right,
+                height, cam_up, volume_count, light_dir, step_mm, irradiance, shadow_step_mm,
+                ambient, hg_g, seed, early_termination, max_scatter_samples,
+                scatter_radius_mm, surface_gradient, specular, shininess,
+                empty_space_skipping, samples_per_pass, pattern),
+        );
+        assert_layout(
+            "Volume",
+            size_of::<VolumeUniform>(),
+            offsets!(VolumeUniform: index_from_world, gradient_to_world, dims, density,
+                tex_scale, tex_offset, majorant_offset, lut_offset, bricks),
+        );
+        let (span, _) = wgsl_struct("MarchState");
+        assert_eq!(span as u64, crate::renderer::MARCH_STATE_BYTES);
     }
 }

@@ -10,6 +10,7 @@
 mod context;
 mod error;
 pub mod gpu_types;
+pub mod passes;
 mod renderer;
 pub mod shader;
 mod volumes;

@@ -13,6 +13,7 @@ use wgpu::util::DeviceExt;
 
 use crate::error::RenderError;
 use crate::gpu_types::{MAX_VOLUMES, SceneUniform, VolumeUniform};
+use crate::passes::{MAX_PASSES, MarchBounds, loop_budget};
 use crate::shader::{OutputFormat, compose};
 use crate::volumes::{VolumeTexture, dummy, upload};
 
@@ -28,6 +29,7 @@ struct SceneBuffers {
     lut: wgpu::Buffer,
     scatter: wgpu::Buffer,
     majorants: wgpu::Buffer,
+    bounds: MarchBounds,
 }
 
 /// How a frame time was measured.
@@ -100,6 +102,12 @@ pub struct Renderer {
     pipelines: HashMap<(Method, OutputFormat, usize), wgpu::ComputePipeline>,
     sampler: wgpu::Sampler,
     dummy: wgpu::TextureView,
+    /// The last frame's count of rays a driver cut short (`cut_rays` in bindings.wgsl).
+    cut_rays: wgpu::Buffer,
+    /// Each pixel's march between dispatches (`march_states`), grown as frames grow.
+    march_states: wgpu::Buffer,
+    /// The driver's loop budget per invocation, if it has one (see [`crate::passes`]).
+    loop_budget: Option<u64>,
     textures: Vec<VolumeTexture>,
     buffers: Option<SceneBuffers>,
 }
@@ -118,8 +126,19 @@ impl Renderer {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
+        let cut_rays = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("cut rays"),
+            size: 4,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
         Renderer {
             dummy: dummy(device, queue),
+            cut_rays,
+            march_states: march_states(device, 1),
+            loop_budget: loop_budget(&device.adapter_info().name),
             device: device.clone(),
             queue: queue.clone(),
             layouts: HashMap::new(),
@@ -134,6 +153,9 @@ impl Renderer {
     /// changing a transfer function or the light uploads only small tables), baked
     /// transfer functions, majorant grids and uniforms.
     pub fn set_scene(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        scene
+            .validate()
+            .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
         let visible: Vec<&Arc<_>> = scene
             .volumes
             .iter()
@@ -180,6 +202,18 @@ impl Renderer {
                 })
         };
         let uniform = SceneUniform::new(&prepared, 1, 1);
+        let (lo, hi) = scene.world_bounds().expect("validated: has volumes");
+        let bounds = MarchBounds {
+            diagonal_mm: (hi - lo).length(),
+            step_mm: scene.settings.step_mm,
+            shadow_step_mm: scene.settings.shadow_step_mm,
+            sigma_max: prepared
+                .volumes
+                .iter()
+                .map(|v| v.majorant.max_sigma.iter().copied().fold(0.0, f32::max))
+                .sum(),
+            volumes: prepared.volumes.len(),
+        };
         let u = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
         let s = wgpu::BufferUsages::STORAGE;
         self.buffers = Some(SceneBuffers {
@@ -189,6 +223,7 @@ impl Renderer {
             lut: buf("lut", bytemuck::cast_slice(&lut), s),
             scatter: buf("lut scatter", bytemuck::cast_slice(&scatter), s),
             majorants: buf("majorants", bytemuck::cast_slice(&majorants), s),
+            bounds,
         });
         Ok(())
     }
@@ -252,9 +287,22 @@ impl Renderer {
         let out = OutputFormat::from_texture_format(format)
             .ok_or(RenderError::UnsupportedFormat(format))?;
         let b = self.buffers.as_ref().ok_or(RenderError::NoScene)?;
+        let (samples_per_pass, passes) = b.bounds.passes(method, self.loop_budget);
+        if passes > MAX_PASSES {
+            return Err(RenderError::TooManyPasses {
+                passes,
+                max: MAX_PASSES,
+                adapter: self.device.adapter_info().name,
+            });
+        }
         let mut uniform = b.prepared_uniform;
         uniform.width = width;
         uniform.height = height;
+        uniform.samples_per_pass = samples_per_pass;
+        let pixels = width as u64 * height as u64;
+        if self.march_states.size() < pixels * MARCH_STATE_BYTES {
+            self.march_states = march_states(&self.device, pixels);
+        }
         self.queue
             .write_buffer(&b.scene, 0, bytemuck::bytes_of(&uniform));
         let count = self.textures.len();
@@ -281,6 +329,10 @@ impl Renderer {
             ));
         }
         entries.push(entry(14, wgpu::BindingResource::TextureView(target)));
+        entries.push(entry(15, self.cut_rays.as_entire_binding()));
+        entries.push(entry(16, self.march_states.as_entire_binding()));
+        encoder.clear_buffer(&self.cut_rays, 0, None);
+        encoder.clear_buffer(&self.march_states, 0, None);
         let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame"),
             layout,
@@ -297,7 +349,10 @@ impl Renderer {
         });
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
+        // Each dispatch continues every unfinished ray from its stored state.
+        for _ in 0..passes {
+            pass.dispatch_workgroups(width.div_ceil(WORKGROUP), height.div_ceil(WORKGROUP), 1);
+        }
         Ok(())
     }
 
@@ -340,6 +395,7 @@ impl Renderer {
         );
         self.queue.submit([enc.finish()]);
         let bytes = self.map_read(&read)?;
+        self.check_last_frame()?;
         let mut img = Image::new(width, height);
         for y in 0..height as usize {
             let line: &[f32] =
@@ -386,12 +442,41 @@ impl Renderer {
                 times.push(ms);
             }
         }
+        self.check_last_frame()?;
         let source = if timer.is_some() {
             TimeSource::Timestamp
         } else {
             TimeSource::Wall
         };
         Ok((times, source))
+    }
+
+    /// How many rays of the last submitted frame the driver cut short (waits for it).
+    /// Only llvmpipe (lavapipe) is known to do so: it ends every loop of an invocation
+    /// once their iterations together pass 65535, and such a ray's pixel is wrong.
+    pub fn last_frame_cut_rays(&self) -> Result<u32, RenderError> {
+        let read = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("cut rays readback"),
+            size: 4,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(&self.cut_rays, 0, &read, 0, 4);
+        self.queue.submit([enc.finish()]);
+        let bytes = self.map_read(&read)?;
+        Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]))
+    }
+
+    /// An error when the driver cut rays of the last frame short.
+    fn check_last_frame(&self) -> Result<(), RenderError> {
+        match self.last_frame_cut_rays()? {
+            0 => Ok(()),
+            rays => Err(RenderError::RaysCut {
+                rays,
+                adapter: self.device.adapter_info().name,
+            }),
+        }
     }
 
     fn offscreen(&self, width: u32, height: u32) -> wgpu::Texture {
@@ -474,6 +559,19 @@ fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Ren
     Ok(bytes)
 }
 
+/// Bytes of one pixel's `MarchState` (bindings.wgsl).
+pub(crate) const MARCH_STATE_BYTES: u64 = 32;
+
+/// The per-pixel march states of a frame of `pixels` pixels.
+fn march_states(device: &wgpu::Device, pixels: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("march states"),
+        size: pixels.max(1) * MARCH_STATE_BYTES,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
 fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry { binding, resource }
 }
@@ -533,6 +631,18 @@ fn layouts(
         },
         count: None,
     });
+    for binding in [15, 16] {
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: vis,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        });
+    }
     let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("lumivol"),
         entries: &entries,

@@ -1,0 +1,128 @@
+//! How many dispatches a frame takes. llvmpipe (Mesa's lavapipe) ends every loop of a
+//! shader invocation once their iterations together pass 65535, silently; a ray through
+//! translucent matter at fine steps needs more (each primary sample's shadow ray is a
+//! loop of its own). So on such a driver a frame is several dispatches, each taking a
+//! bounded number of primary samples per ray and storing the ray's state for the next.
+//! Other drivers have no such limit and take one dispatch.
+
+use lumivol_core::Method;
+use lumivol_core::march::ENTRY_MAX_BISECTIONS;
+use lumivol_core::settings::MAX_SCATTER_SAMPLES;
+use lumivol_core::shadow::{AO_DIRECTIONS, AO_SEGMENTS, SHADOW_START_TAU};
+
+/// llvmpipe's budget of loop iterations per invocation (gallivm's
+/// `LP_MAX_TGSI_LOOP_ITERATIONS`), less a margin for the loops outside the march.
+pub const LOOP_BUDGET: u64 = 65_535 - 1_024;
+
+/// The most dispatches one frame may take; a frame that needs more is refused.
+pub const MAX_PASSES: u32 = 1024;
+
+/// Shadow sub-steps per iteration of the kernels' shadow loop (`shadow_depth` in
+/// shaders/common/shadow.wgsl).
+pub const SHADOW_SUBSTEPS_PER_ITERATION: u64 = 1;
+
+/// What bounds a ray's loop iterations: the scene's size and steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MarchBounds {
+    /// Diagonal of the visible volumes' world box, mm: no ray is longer inside it.
+    pub diagonal_mm: f32,
+    /// Primary step, mm.
+    pub step_mm: f32,
+    /// Shadow step, mm.
+    pub shadow_step_mm: f32,
+    /// The largest summed extinction anywhere, per mm (sets the shadow ray's fine start).
+    pub sigma_max: f32,
+    /// Visible volumes.
+    pub volumes: usize,
+}
+
+impl MarchBounds {
+    /// The most loop iterations one primary sample of `method` can take (shadow ray,
+    /// ambient occlusion, entry bisection, scatter samples and the sample itself), as
+    /// the 8 lanes of a llvmpipe SIMD group run their loops together.
+    pub fn iterations_per_sample(&self, method: Method) -> u64 {
+        let mut n = 1 + ENTRY_MAX_BISECTIONS as u64;
+        if method.shadows() {
+            let ds = self.shadow_step_mm as f64;
+            let reach = (self.diagonal_mm as f64 / ds).ceil() + 1.0;
+            let fine = (ds * self.sigma_max as f64 / SHADOW_START_TAU as f64)
+                .max(1.0)
+                .log2()
+                .ceil();
+            let substeps = (reach + fine).min(u32::MAX as f64) as u64;
+            let ao = AO_DIRECTIONS.len() * (1 + AO_SEGMENTS.len());
+            n += substeps.div_ceil(SHADOW_SUBSTEPS_PER_ITERATION) + ao as u64;
+        }
+        if method.uses_scatter_samples() {
+            n += MAX_SCATTER_SAMPLES as u64 * self.volumes as u64;
+        }
+        n
+    }
+
+    /// The most primary samples a ray can take.
+    pub fn primary_samples(&self) -> u64 {
+        ((self.diagonal_mm / self.step_mm) as f64).ceil() as u64 + 2
+    }
+
+    /// `(samples per ray and dispatch, dispatches)` for `method` under a loop budget
+    /// (`None`: no limit, one dispatch).
+    pub fn passes(&self, method: Method, budget: Option<u64>) -> (u32, u32) {
+        let Some(budget) = budget else {
+            return (u32::MAX, 1);
+        };
+        let per_pass = (budget / self.iterations_per_sample(method)).max(1);
+        let passes = self.primary_samples().div_ceil(per_pass);
+        (
+            per_pass.min(u32::MAX as u64) as u32,
+            passes.min(u32::MAX as u64) as u32,
+        )
+    }
+}
+
+/// The loop budget of the device's driver: [`LOOP_BUDGET`] on llvmpipe, none elsewhere.
+pub fn loop_budget(adapter_name: &str) -> Option<u64> {
+    adapter_name.contains("llvmpipe").then_some(LOOP_BUDGET)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bounds(step: f32, shadow: f32) -> MarchBounds {
+        MarchBounds {
+            diagonal_mm: 300.0,
+            step_mm: step,
+            shadow_step_mm: shadow,
+            sigma_max: 10.0,
+            volumes: 2,
+        }
+    }
+
+    #[test]
+    fn no_budget_is_one_unlimited_pass() {
+        assert_eq!(bounds(0.5, 1.0).passes(Method::L1, None), (u32::MAX, 1));
+    }
+
+    #[test]
+    fn passes_cover_the_longest_ray_within_the_budget() {
+        for (step, shadow) in [(0.5, 1.0), (0.25, 0.5), (0.05, 0.05), (1e-3, 1e-3)] {
+            let b = bounds(step, shadow);
+            for &m in Method::ALL {
+                let (per, n) = b.passes(m, Some(LOOP_BUDGET));
+                assert!(
+                    per as u64 * b.iterations_per_sample(m)
+                        <= LOOP_BUDGET.max(b.iterations_per_sample(m))
+                );
+                assert!(
+                    per as u64 * n as u64 >= b.primary_samples(),
+                    "{m:?} {step} {shadow}"
+                );
+            }
+        }
+        // Phong casts no shadow rays: one pass at the default steps.
+        assert_eq!(
+            bounds(0.5, 1.0).passes(Method::Phong, Some(LOOP_BUDGET)).1,
+            1
+        );
+    }
+}
