@@ -69,6 +69,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         size,
     );
     queue.submit([encoder.finish()]);
+    // On llvmpipe a driver limit can cut very long rays short; the renderer counts them.
+    let cut = renderer.last_frame_cut_rays()?;
+    if cut > 0 {
+        return Err(format!("{cut} rays were cut short by the driver").into());
+    }
     buffer
         .slice(..)
         .map_async(wgpu::MapMode::Read, |r| r.expect("map"));

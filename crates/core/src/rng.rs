@@ -1,4 +1,4 @@
-//! Deterministic random numbers shared with the kernels (`shaders/common/rng.wgsl`).
+//! Deterministic random numbers shared with the kernels (`shaders/common/math.wgsl`).
 //!
 //! The jitter of the first sample of each ray and the path tracer's streams are pure
 //! functions of (seed, pixel, sample), so renders repeat exactly for a seed on any

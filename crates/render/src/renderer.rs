@@ -576,33 +576,30 @@ fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEn
     wgpu::BindGroupEntry { binding, resource }
 }
 
-/// The bind-group layout of `shaders/common/bindings.wgsl` for output format `out`.
-fn layouts(
-    device: &wgpu::Device,
-    out: OutputFormat,
-) -> (wgpu::BindGroupLayout, wgpu::PipelineLayout) {
+/// The bind-group layout entries of `shaders/common/bindings.wgsl` for output format
+/// `out` (a unit test holds them to the WGSL's bindings).
+pub(crate) fn layout_entries(out: OutputFormat) -> Vec<wgpu::BindGroupLayoutEntry> {
     let vis = wgpu::ShaderStages::COMPUTE;
-    let uniform = |b| wgpu::BindGroupLayoutEntry {
-        binding: b,
+    let buffer = |binding, ty| wgpu::BindGroupLayoutEntry {
+        binding,
         visibility: vis,
         ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
+            ty,
             has_dynamic_offset: false,
             min_binding_size: None,
         },
         count: None,
     };
-    let storage = |b| wgpu::BindGroupLayoutEntry {
-        binding: b,
-        visibility: vis,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
-    let mut entries = vec![uniform(0), uniform(1), storage(2), storage(3), storage(4)];
+    let uniform = wgpu::BufferBindingType::Uniform;
+    let read = wgpu::BufferBindingType::Storage { read_only: true };
+    let read_write = wgpu::BufferBindingType::Storage { read_only: false };
+    let mut entries = vec![
+        buffer(0, uniform),
+        buffer(1, uniform),
+        buffer(2, read),
+        buffer(3, read),
+        buffer(4, read),
+    ];
     entries.push(wgpu::BindGroupLayoutEntry {
         binding: 5,
         visibility: vis,
@@ -631,18 +628,17 @@ fn layouts(
         },
         count: None,
     });
-    for binding in [15, 16] {
-        entries.push(wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: vis,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: false },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        });
-    }
+    entries.push(buffer(15, read_write));
+    entries.push(buffer(16, read_write));
+    entries
+}
+
+/// The bind-group and pipeline layouts for output format `out`.
+fn layouts(
+    device: &wgpu::Device,
+    out: OutputFormat,
+) -> (wgpu::BindGroupLayout, wgpu::PipelineLayout) {
+    let entries = layout_entries(out);
     let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("lumivol"),
         entries: &entries,
@@ -653,4 +649,71 @@ fn layouts(
         immediate_size: 0,
     });
     (bgl, pl)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a binding holds, as both sides can say it.
+    fn kind_of_entry(e: &wgpu::BindGroupLayoutEntry) -> &'static str {
+        match e.ty {
+            wgpu::BindingType::Buffer { ty, .. } => match ty {
+                wgpu::BufferBindingType::Uniform => "uniform",
+                wgpu::BufferBindingType::Storage { read_only: true } => "storage read",
+                wgpu::BufferBindingType::Storage { read_only: false } => "storage read_write",
+            },
+            wgpu::BindingType::Sampler(_) => "sampler",
+            wgpu::BindingType::Texture { .. } => "texture",
+            wgpu::BindingType::StorageTexture { .. } => "storage texture",
+            _ => "other",
+        }
+    }
+
+    fn kind_of_global(module: &naga::Module, g: &naga::GlobalVariable) -> &'static str {
+        match g.space {
+            naga::AddressSpace::Uniform => "uniform",
+            naga::AddressSpace::Storage { access } => {
+                match access.contains(naga::StorageAccess::STORE) {
+                    true => "storage read_write",
+                    false => "storage read",
+                }
+            }
+            naga::AddressSpace::Handle => match module.types[g.ty].inner {
+                naga::TypeInner::Sampler { .. } => "sampler",
+                naga::TypeInner::Image {
+                    class: naga::ImageClass::Storage { .. },
+                    ..
+                } => "storage texture",
+                naga::TypeInner::Image { .. } => "texture",
+                _ => "other",
+            },
+            _ => "other",
+        }
+    }
+
+    /// The Rust bind-group layout has exactly the WGSL's bindings, each of the same
+    /// kind: the bindings are read from `bindings.wgsl` by naga.
+    #[test]
+    fn layout_matches_the_wgsl_bindings() {
+        for out in [OutputFormat::Rgba32Float, OutputFormat::Rgba8Unorm] {
+            let src = compose(Method::L1, out, MAX_VOLUMES);
+            let module = naga::front::wgsl::parse_str(&src).unwrap();
+            let mut wgsl: Vec<(u32, &str)> = module
+                .global_variables
+                .iter()
+                .filter_map(|(_, g)| {
+                    let b = g.binding.as_ref()?;
+                    assert_eq!(b.group, 0, "{:?}", g.name);
+                    Some((b.binding, kind_of_global(&module, g)))
+                })
+                .collect();
+            wgsl.sort();
+            let rust: Vec<(u32, &str)> = layout_entries(out)
+                .iter()
+                .map(|e| (e.binding, kind_of_entry(e)))
+                .collect();
+            assert_eq!(wgsl, rust);
+        }
+    }
 }
