@@ -36,21 +36,6 @@ pub const AO_DIRECTIONS: [[f32; 3]; 6] = [
 /// a ray reaches 15 mm with 4 samples. Fixed in mm, so no step setting changes them.
 pub const AO_SEGMENTS: [f32; 4] = [1.0, 2.0, 4.0, 8.0];
 
-/// A shadow ray's march: distance along it (mm), the sub-step to take next (mm), the
-/// optical depth so far, and whether it has ended (left the last box or passed the
-/// caller's limit).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ShadowMarch {
-    /// Distance from the ray's origin, mm.
-    pub s: f32,
-    /// Length of the next sub-step, mm.
-    pub h: f32,
-    /// Optical depth so far.
-    pub tau: f32,
-    /// True once the ray has ended.
-    pub done: bool,
-}
-
 /// Optical depth from world point `x` along unit `dir` to the last box exit (or until it
 /// passes `tau_stop`, when the value returned is the first that did). `sigma_start` is
 /// the extinction (per mm) at `x`: the first sub-step is `SHADOW_START_TAU/σ` long and
@@ -64,55 +49,32 @@ pub fn shadow_depth(
 ) -> f32 {
     let t_exit = last_exit(scene, &Ray { origin: x, dir });
     let ds = scene.settings.shadow_step_mm;
-    let h = match sigma_start > 0.0 {
-        true => (SHADOW_START_TAU / sigma_start).min(ds),
-        false => ds,
+    let mut h = if sigma_start > 0.0 {
+        (SHADOW_START_TAU / sigma_start).min(ds)
+    } else {
+        ds
     };
-    let mut m = ShadowMarch {
-        s: 0.0,
-        h,
-        tau: 0.0,
-        done: false,
-    };
-    while !m.done {
-        shadow_substep(scene, &mut m, x, dir, t_exit, tau_stop);
+    let (mut s, mut tau) = (0.0f32, 0.0f32);
+    while s < t_exit {
+        let len = h.min(t_exit - s);
+        let mid = s + 0.5 * len;
+        let xi = x + mid * dir;
+        let sigma = extinction_at(scene, xi);
+        tau += sigma * len;
+        if tau >= tau_stop {
+            return tau;
+        }
+        let next = match sigma == 0.0 && scene.settings.empty_space_skipping {
+            true => (mid + empty_skip(scene, xi, dir)).max(s + len),
+            false => s + len,
+        };
+        if next <= s {
+            break;
+        }
+        s = next;
+        h = (2.0 * h).min(ds);
     }
-    m.tau
-}
-
-/// One midpoint sub-step of [`shadow_depth`]'s march, jumping over empty bricks.
-#[inline]
-pub fn shadow_substep(
-    scene: &PreparedScene,
-    m: &mut ShadowMarch,
-    x: Vec3,
-    dir: Vec3,
-    t_exit: f32,
-    tau_stop: f32,
-) {
-    if m.done || m.s >= t_exit {
-        m.done = true;
-        return;
-    }
-    let len = m.h.min(t_exit - m.s);
-    let mid = m.s + 0.5 * len;
-    let xi = x + mid * dir;
-    let sigma = extinction_at(scene, xi);
-    m.tau += sigma * len;
-    if m.tau >= tau_stop {
-        m.done = true;
-        return;
-    }
-    let next = match sigma == 0.0 && scene.settings.empty_space_skipping {
-        true => (mid + empty_skip(scene, xi, dir)).max(m.s + len),
-        false => m.s + len,
-    };
-    if next <= m.s {
-        m.done = true;
-        return;
-    }
-    m.s = next;
-    m.h = (2.0 * m.h).min(scene.settings.shadow_step_mm);
+    tau
 }
 
 /// The light of every shadowed method at world point `x` (extinction `sigma` there): the
