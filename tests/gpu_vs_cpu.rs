@@ -296,3 +296,33 @@ fn rays_a_driver_cuts_short_are_an_error() {
         );
     }
 }
+
+/// A camera, light or step change on a renderer that has the scene renders exactly what
+/// a renderer given the changed scene afresh renders (only the uniform is rebuilt), and a
+/// transfer-function change is not mistaken for one.
+#[test]
+fn view_changes_match_a_fresh_upload() {
+    let ctx = context();
+    let mut warm = Renderer::new(&ctx.device, &ctx.queue);
+    let scene = demo_scene("pair").unwrap();
+    warm.set_scene(&scene).unwrap();
+    warm.render_image(Method::L2, 32, 24).unwrap();
+    let mut moved = scene.clone();
+    moved.camera.position[0] += 40.0;
+    moved.light.direction = [0.2, -0.5, 0.8];
+    moved.settings.step_mm *= 0.5;
+    moved.settings.shadow_step_mm *= 2.0;
+    let mut retuned = moved.clone();
+    retuned.volumes[0].transfer_function = TransferFunction::preset("translucent").unwrap();
+    for s in [&moved, &retuned] {
+        warm.set_scene(s).unwrap();
+        let mut fresh = Renderer::new(&ctx.device, &ctx.queue);
+        fresh.set_scene(s).unwrap();
+        for m in [Method::Phong, Method::L2] {
+            assert_eq!(
+                warm.render_image(m, 32, 24).unwrap(),
+                fresh.render_image(m, 32, 24).unwrap()
+            );
+        }
+    }
+}

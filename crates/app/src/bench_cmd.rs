@@ -79,7 +79,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     let (w, h) = args.size;
     let volumes = scene.volumes.iter().filter(|v| v.visible).count();
-    let gpu = match args.backend {
+    let mut gpu = match args.backend {
         Backend::Gpu => {
             let ctx = GpuContext::new()?;
             let mut r = Renderer::new(&ctx.device, &ctx.queue);
@@ -88,8 +88,14 @@ pub fn run(args: BenchArgs) -> Result<()> {
         }
         Backend::Cpu => None,
     };
+    // CPU time of `set_scene` (medians of 5): after a camera move (the uniform only) and
+    // after a transfer-function edit (every volume's tables rebuilt, textures kept).
+    let updates = match &mut gpu {
+        Some((_, r)) => Some(scene_update_ms(r, &scene)?),
+        None => None,
+    };
     let prepared = PreparedScene::new(&scene);
-    let mut gpu = gpu;
+
     for method in methods {
         let (times, source, adapter) = match &mut gpu {
             Some((ctx, r)) => {
@@ -132,8 +138,36 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 "ms_max": round(max),
                 "timing": source,
                 "empty_space_skipping": scene.settings.empty_space_skipping,
+                "view_update_ms": updates.map(|u| round(u.0)),
+                "content_update_ms": updates.map(|u| round(u.1)),
             })
         );
     }
     Ok(())
+}
+
+/// Median CPU time (ms) of `set_scene` for a camera move and for a transfer-function
+/// edit of every volume; leaves `scene` set.
+fn scene_update_ms(r: &mut Renderer, scene: &lumivol_core::Scene) -> Result<(f64, f64)> {
+    let time = |r: &mut Renderer, s: &lumivol_core::Scene| -> Result<f64> {
+        let start = Instant::now();
+        r.set_scene(s)?;
+        Ok(start.elapsed().as_secs_f64() * 1e3)
+    };
+    let mut view = Vec::new();
+    for i in 0..5 {
+        let mut moved = scene.clone();
+        moved.camera.position[0] += 1.0 + i as f32;
+        view.push(time(r, &moved)?);
+    }
+    let mut content = Vec::new();
+    for i in 0..5 {
+        let mut edited = scene.clone();
+        for v in &mut edited.volumes {
+            v.density_scale *= 1.0 + 1e-3 * (i + 1) as f32;
+        }
+        content.push(time(r, &edited)?);
+    }
+    r.set_scene(scene)?;
+    Ok((stats(&view).0, stats(&content).0))
 }

@@ -73,8 +73,26 @@ pub struct TexelMap {
 impl SceneUniform {
     /// The uniform for `scene` rendered at `width × height`.
     pub fn new(scene: &PreparedScene, width: u32, height: u32) -> Self {
-        let c = &scene.camera;
-        let s = &scene.settings;
+        let mut u = Self::view(
+            &scene.camera,
+            scene.light_dir,
+            scene.irradiance,
+            scene.ambient,
+            &scene.settings,
+        );
+        (u.width, u.height, u.volume_count) = (width, height, scene.volumes.len() as u32);
+        u
+    }
+
+    /// The uniform's view part — camera, light and settings — alone: all a camera, light
+    /// or settings change needs (no volume is touched). Size and volume count are 0.
+    pub fn view(
+        c: &lumivol_core::camera::CameraFrame,
+        light_dir: glam::Vec3,
+        irradiance: glam::Vec3,
+        ambient: glam::Vec3,
+        s: &lumivol_core::settings::RenderSettings,
+    ) -> Self {
         let mut pattern = [[0.0; 4]; 15];
         for (p, sp) in pattern.iter_mut().zip(scatter_pattern()) {
             *p = [sp.offset.x, sp.offset.y, sp.offset.z, sp.falloff];
@@ -83,16 +101,16 @@ impl SceneUniform {
             cam_origin: c.origin.to_array(),
             tan_half_fov: c.tan_half_fov,
             cam_forward: c.forward.to_array(),
-            width,
+            width: 0,
             cam_right: c.right.to_array(),
-            height,
+            height: 0,
             cam_up: c.up.to_array(),
-            volume_count: scene.volumes.len() as u32,
-            light_dir: scene.light_dir.to_array(),
+            volume_count: 0,
+            light_dir: light_dir.to_array(),
             step_mm: s.step_mm,
-            irradiance: scene.irradiance.to_array(),
+            irradiance: irradiance.to_array(),
             shadow_step_mm: s.shadow_step_mm,
-            ambient: scene.ambient.to_array(),
+            ambient: ambient.to_array(),
             hg_g: s.hg_g,
             seed: s.seed,
             early_termination: s.early_termination,

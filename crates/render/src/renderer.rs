@@ -110,6 +110,39 @@ pub struct Renderer {
     loop_budget: Option<u64>,
     textures: Vec<VolumeTexture>,
     buffers: Option<SceneBuffers>,
+    /// What the uploaded tables were built from, per visible volume: a scene that shows
+    /// the same is a view change and updates the uniform only.
+    content: Vec<VolumeContent>,
+}
+
+/// What a visible volume's GPU tables (LUT, majorant grid, volume record) depend on.
+#[derive(Clone, Debug)]
+struct VolumeContent {
+    data: Arc<lumivol_core::volume::VolumeData>,
+    window: [f32; 2],
+    transfer_function: lumivol_core::transfer::TransferFunction,
+    density_scale: f32,
+}
+
+impl VolumeContent {
+    fn of(scene: &Scene) -> Vec<Self> {
+        let visible = scene.volumes.iter().filter(|v| v.visible);
+        visible
+            .map(|v| VolumeContent {
+                data: v.data.clone(),
+                window: v.window,
+                transfer_function: v.transfer_function.clone(),
+                density_scale: v.density_scale,
+            })
+            .collect()
+    }
+
+    fn same(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.data, &other.data)
+            && self.window == other.window
+            && self.transfer_function == other.transfer_function
+            && self.density_scale == other.density_scale
+    }
 }
 
 impl Renderer {
@@ -146,16 +179,36 @@ impl Renderer {
             sampler,
             textures: Vec::new(),
             buffers: None,
+            content: Vec::new(),
         }
     }
 
     /// Uploads `scene`: volume textures (kept when the same voxels are shown again, so
-    /// changing a transfer function or the light uploads only small tables), baked
-    /// transfer functions, majorant grids and uniforms.
+    /// changing a transfer function uploads only small tables), baked transfer functions,
+    /// majorant grids and uniforms. When the visible volumes, windows, transfer functions
+    /// and densities are those already uploaded — a camera, light or settings change —
+    /// only the uniform is rebuilt: no work in proportion to the voxels.
     pub fn set_scene(&mut self, scene: &Scene) -> Result<(), RenderError> {
         scene
             .validate()
             .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
+        let content = VolumeContent::of(scene);
+        let same = content.len() == self.content.len()
+            && content.iter().zip(&self.content).all(|(a, b)| a.same(b));
+        if let (true, Some(b)) = (same, self.buffers.as_mut()) {
+            let mut u = SceneUniform::view(
+                &scene.camera.frame(),
+                scene.light.dir(),
+                glam::Vec3::from(scene.light.irradiance),
+                glam::Vec3::from(scene.light.ambient),
+                &scene.settings,
+            );
+            u.volume_count = b.prepared_uniform.volume_count;
+            b.prepared_uniform = u;
+            b.bounds.step_mm = scene.settings.step_mm;
+            b.bounds.shadow_step_mm = scene.settings.shadow_step_mm;
+            return Ok(());
+        }
         let visible: Vec<&Arc<_>> = scene
             .volumes
             .iter()
@@ -225,6 +278,7 @@ impl Renderer {
             majorants: buf("majorants", bytemuck::cast_slice(&majorants), s),
             bounds,
         });
+        self.content = content;
         Ok(())
     }
 
