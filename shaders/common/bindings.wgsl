@@ -90,7 +90,8 @@ struct MarchState {
     status: u32,
 }
 
-// One per pixel, x fastest; cleared to zeros at the start of every frame.
+// One per pixel, x fastest, cleared to zeros at the start of a frame of several
+// dispatches; a frame of one dispatch neither reads nor writes it.
 @group(0) @binding(16) var<storage, read_write> march_states: array<MarchState>;
 
 // A transfer-function lookup. Twin: lumivol_core::transfer::Material.

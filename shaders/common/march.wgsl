@@ -174,10 +174,17 @@ fn march_pixel(id: vec2u) {
     }
     let dir = camera_ray_dir(id.x, id.y);
     let jitter = pixel_jitter(scene.seed, id.x, id.y);
+    // One dispatch per frame (no sample limit): a fresh ray, and no state to keep.
+    let resumable = scene.samples_per_pass != 0xffffffffu;
     let i = id.y * scene.width + id.x;
-    var st = march_states[i];
+    var st = MarchState(vec3f(0.0), 1.0, 0.0, 0.0, 0u, 0u);
+    if resumable {
+        st = march_states[i];
+    }
     march_ray(scene.cam_origin, dir, jitter, &st);
-    march_states[i] = st;
+    if resumable {
+        march_states[i] = st;
+    }
     textureStore(output, id, encode_output(vec4f(st.radiance, 1.0 - st.transmittance)));
     if ray_cut {
         atomicAdd(&cut_rays, 1u);

@@ -79,6 +79,13 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     let (w, h) = args.size;
     let volumes = scene.volumes.iter().filter(|v| v.visible).count();
+    // The voxels as loaded (u8, u16, i16 or f32), the yardstick for the GPU's memory.
+    let voxel_bytes: u64 = scene
+        .volumes
+        .iter()
+        .filter(|v| v.visible)
+        .map(|v| (v.data.voxels.len() * v.data.voxels.bytes_per_voxel()) as u64)
+        .sum();
     let mut gpu = match args.backend {
         Backend::Gpu => {
             let ctx = GpuContext::new()?;
@@ -139,6 +146,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 "timing": source,
                 "empty_space_skipping": scene.settings.empty_space_skipping,
                 "view_update_ms": updates.map(|u| round(u.0)),
+                "gpu_bytes": gpu.as_ref().map(|(_, r)| r.gpu_bytes()),
+                "voxel_bytes": voxel_bytes,
                 "content_update_ms": updates.map(|u| round(u.1)),
             })
         );

@@ -104,7 +104,8 @@ pub struct Renderer {
     dummy: wgpu::TextureView,
     /// The last frame's count of rays a driver cut short (`cut_rays` in bindings.wgsl).
     cut_rays: wgpu::Buffer,
-    /// Each pixel's march between dispatches (`march_states`), grown as frames grow.
+    /// Each pixel's march between dispatches (`march_states`), grown as frames of
+    /// several dispatches grow; one element while every frame takes one.
     march_states: wgpu::Buffer,
     /// The driver's loop budget per invocation, if it has one (see [`crate::passes`]).
     loop_budget: Option<u64>,
@@ -287,6 +288,20 @@ impl Renderer {
         self.textures.iter().map(|t| t.bytes).sum()
     }
 
+    /// All GPU memory the renderer holds for the current scene and the largest frame
+    /// so far, in bytes: volume textures, LUTs, majorant grids, uniforms, the per-pixel
+    /// march states and the cut-ray counter (not the caller's target, nor the small
+    /// dummy texture and the pipelines).
+    pub fn gpu_bytes(&self) -> u64 {
+        let buffers = self.buffers.as_ref().map_or(0, |b| {
+            [&b.scene, &b.volumes, &b.lut, &b.scatter, &b.majorants]
+                .iter()
+                .map(|x| x.size())
+                .sum()
+        });
+        self.volume_bytes() + buffers + self.march_states.size() + self.cut_rays.size()
+    }
+
     /// Records a frame of `method` into `target` (a `width × height` view of an
     /// Rgba32Float, Rgba16Float or Rgba8Unorm texture with STORAGE_BINDING usage).
     pub fn render(
@@ -352,8 +367,18 @@ impl Renderer {
         let mut uniform = b.prepared_uniform;
         uniform.width = width;
         uniform.height = height;
-        uniform.samples_per_pass = samples_per_pass;
-        let pixels = width as u64 * height as u64;
+        // One dispatch covers every sample: no limit, and no state to keep (march.wgsl).
+        uniform.samples_per_pass = if passes > 1 {
+            samples_per_pass
+        } else {
+            u32::MAX
+        };
+        // Only a frame of several dispatches keeps per-pixel march states.
+        let pixels = if passes > 1 {
+            width as u64 * height as u64
+        } else {
+            1
+        };
         if self.march_states.size() < pixels * MARCH_STATE_BYTES {
             self.march_states = march_states(&self.device, pixels);
         }
@@ -386,7 +411,9 @@ impl Renderer {
         entries.push(entry(15, self.cut_rays.as_entire_binding()));
         entries.push(entry(16, self.march_states.as_entire_binding()));
         encoder.clear_buffer(&self.cut_rays, 0, None);
-        encoder.clear_buffer(&self.march_states, 0, None);
+        if passes > 1 {
+            encoder.clear_buffer(&self.march_states, 0, None);
+        }
         let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame"),
             layout,
