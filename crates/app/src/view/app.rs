@@ -237,6 +237,18 @@ impl ViewerApp {
         {
             self.state.frame_ms = Some((ms, w, h));
         }
+        // A driver's loop limit (llvmpipe) can cut rays short; say so rather than show
+        // a silently wrong frame.
+        match self.renderer.last_frame_cut_rays() {
+            Ok(0) => {}
+            Ok(rays) => {
+                self.state.error = Some(format!(
+                    "{rays} rays of this frame were cut short by the driver's loop limit: \
+                     the image is incomplete; use a longer step or shadow step"
+                ))
+            }
+            Err(e) => self.state.error = Some(e.to_string()),
+        }
         self.state.dirty = false;
         self.frames += 1;
     }
