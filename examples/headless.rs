@@ -5,7 +5,7 @@
 
 use lumivol_core::Method;
 use lumivol_core::demo::demo_scene;
-use lumivol_render::{Renderer, device_features, device_limits};
+use lumivol_render::{RenderTarget, Renderer, device_features, device_limits};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::env::args()
@@ -46,7 +46,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
     let view = target.create_view(&Default::default());
     let mut encoder = device.create_command_encoder(&Default::default());
-    renderer.render(&mut encoder, &view, format, width, height, Method::L2)?;
+    let frame = RenderTarget {
+        view: &view,
+        format,
+        width,
+        height,
+    };
+    renderer.render(&mut encoder, &frame, Method::L2)?;
 
     // Read it back: rows padded to 256 bytes.
     let row = (width * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);

@@ -17,5 +17,5 @@ mod volumes;
 
 pub use context::{GpuContext, device_features, device_limits};
 pub use error::RenderError;
-pub use renderer::{FrameTimer, Renderer, TimeSource};
+pub use renderer::{FrameTimer, RenderTarget, Renderer, TimeSource};
 pub use shader::OutputFormat;

@@ -94,7 +94,22 @@ impl FrameTimer {
     }
 }
 
-/// Renders scenes with the Phong, L1 and L2 kernels on a device the caller owns.
+/// Where a frame goes: a `width × height` view of an Rgba32Float or Rgba16Float
+/// (linear radiance and alpha) or Rgba8Unorm (sRGB-encoded) texture with
+/// STORAGE_BINDING usage.
+#[derive(Clone, Copy, Debug)]
+pub struct RenderTarget<'a> {
+    /// The texture view the kernel writes.
+    pub view: &'a wgpu::TextureView,
+    /// The texture's format (one of the three above).
+    pub format: wgpu::TextureFormat,
+    /// Pixels across.
+    pub width: u32,
+    /// Pixels down.
+    pub height: u32,
+}
+
+/// Renders scenes with every method's kernel on a device the caller owns.
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -302,57 +317,43 @@ impl Renderer {
         self.volume_bytes() + buffers + self.march_states.size() + self.cut_rays.size()
     }
 
-    /// Records a frame of `method` into `target` (a `width × height` view of an
-    /// Rgba32Float, Rgba16Float or Rgba8Unorm texture with STORAGE_BINDING usage).
+    /// Records a frame of `method` into `target`.
     pub fn render(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
-        format: wgpu::TextureFormat,
-        width: u32,
-        height: u32,
+        target: &RenderTarget<'_>,
         method: Method,
     ) -> Result<(), RenderError> {
-        self.encode(encoder, target, format, width, height, method, None)
+        self.encode(encoder, target, method, None)
     }
 
     /// [`Renderer::render`] with GPU timestamps around the pass, written into `timer`
     /// (read them after submitting with [`FrameTimer::read_ms`]).
-    #[allow(clippy::too_many_arguments)]
     pub fn render_timed(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
-        format: wgpu::TextureFormat,
-        width: u32,
-        height: u32,
+        target: &RenderTarget<'_>,
         method: Method,
         timer: &FrameTimer,
     ) -> Result<(), RenderError> {
-        self.encode(
-            encoder,
-            target,
-            format,
-            width,
-            height,
-            method,
-            Some(&timer.query),
-        )?;
+        self.encode(encoder, target, method, Some(&timer.query))?;
         timer.resolve(encoder);
         Ok(())
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn encode(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
-        format: wgpu::TextureFormat,
-        width: u32,
-        height: u32,
+        target: &RenderTarget<'_>,
         method: Method,
         timestamps: Option<&wgpu::QuerySet>,
     ) -> Result<(), RenderError> {
+        let RenderTarget {
+            view,
+            format,
+            width,
+            height,
+        } = *target;
         let out = OutputFormat::from_texture_format(format)
             .ok_or(RenderError::UnsupportedFormat(format))?;
         let b = self.buffers.as_ref().ok_or(RenderError::NoScene)?;
@@ -407,7 +408,7 @@ impl Renderer {
                 wgpu::BindingResource::TextureView(view),
             ));
         }
-        entries.push(entry(14, wgpu::BindingResource::TextureView(target)));
+        entries.push(entry(14, wgpu::BindingResource::TextureView(view)));
         entries.push(entry(15, self.cut_rays.as_entire_binding()));
         entries.push(entry(16, self.march_states.as_entire_binding()));
         encoder.clear_buffer(&self.cut_rays, 0, None);
@@ -447,14 +448,13 @@ impl Renderer {
         let target = self.offscreen(width, height);
         let view = target.create_view(&wgpu::TextureViewDescriptor::default());
         let mut enc = self.device.create_command_encoder(&Default::default());
-        self.render(
-            &mut enc,
-            &view,
-            wgpu::TextureFormat::Rgba32Float,
+        let frame = RenderTarget {
+            view: &view,
+            format: wgpu::TextureFormat::Rgba32Float,
             width,
             height,
-            method,
-        )?;
+        };
+        self.render(&mut enc, &frame, method)?;
         let row = (width * 16).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let read = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -502,13 +502,18 @@ impl Renderer {
         let target = self.offscreen(width, height);
         let view = target.create_view(&wgpu::TextureViewDescriptor::default());
         let timer = FrameTimer::new(&self.device, &self.queue);
-        let fmt = wgpu::TextureFormat::Rgba32Float;
+        let frame = RenderTarget {
+            view: &view,
+            format: wgpu::TextureFormat::Rgba32Float,
+            width,
+            height,
+        };
         let mut times = Vec::new();
         for i in 0..warmup + frames {
             let mut enc = self.device.create_command_encoder(&Default::default());
             match &timer {
-                Some(t) => self.render_timed(&mut enc, &view, fmt, width, height, method, t)?,
-                None => self.render(&mut enc, &view, fmt, width, height, method)?,
+                Some(t) => self.render_timed(&mut enc, &frame, method, t)?,
+                None => self.render(&mut enc, &frame, method)?,
             }
             let start = Instant::now();
             self.queue.submit([enc.finish()]);

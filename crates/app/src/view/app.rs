@@ -9,7 +9,7 @@ use eframe::egui_wgpu;
 use glam::Vec3;
 use lumivol_core::load::load_volume;
 use lumivol_core::scene_file::{load_scene, save_scene};
-use lumivol_render::{FrameTimer, Renderer};
+use lumivol_render::{FrameTimer, RenderTarget, Renderer};
 
 use super::panels::{PanelActions, controls, light_from_disc};
 use super::state::ViewerState;
@@ -214,19 +214,16 @@ impl ViewerApp {
         self.state.volumes_changed = false;
         let Some(t) = &self.target else { return };
         let mut enc = self.rs.device.create_command_encoder(&Default::default());
+        let frame = RenderTarget {
+            view: &t.view,
+            format: FORMAT,
+            width: w,
+            height: h,
+        };
+        let method = self.state.method;
         let result = match &self.timer {
-            Some(timer) => self.renderer.render_timed(
-                &mut enc,
-                &t.view,
-                FORMAT,
-                w,
-                h,
-                self.state.method,
-                timer,
-            ),
-            None => self
-                .renderer
-                .render(&mut enc, &t.view, FORMAT, w, h, self.state.method),
+            Some(timer) => self.renderer.render_timed(&mut enc, &frame, method, timer),
+            None => self.renderer.render(&mut enc, &frame, method),
         };
         if let Err(e) = result {
             self.state.error = Some(e.to_string());
