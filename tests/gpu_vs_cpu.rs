@@ -20,6 +20,7 @@ use lumivol_core::demo::{demo_scene, marschner_lobb_volume, shell_volume};
 use lumivol_core::march::{Method, render};
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::transfer::TransferFunction;
+use lumivol_core::volume::{VolumeData, Voxels};
 use lumivol_core::{Scene, SceneVolume};
 use lumivol_render::{GpuContext, Renderer};
 
@@ -60,11 +61,30 @@ fn scenes() -> Vec<(&'static str, Scene)> {
     let mut fv = SceneVolume::new(far, tf("mri-t1"));
     fv.window = [0.2, 0.9];
     let disjoint = Scene::with_auto_camera(vec![ml_vol("ct-bone"), fv]);
+    // The same field stored as i16 with negative values (CT-like) and as u16: the
+    // r16unorm textures and their texel maps (i16 stored offset by 32768).
+    let sixteen = |name: &str, signed: bool, window: [f32; 2]| {
+        let Voxels::F32(v) = &ml.voxels else {
+            unreachable!("the Marschner-Lobb volume is f32")
+        };
+        let voxels = match signed {
+            true => Voxels::I16(v.iter().map(|x| (x * 3000.0 - 1000.0) as i16).collect()),
+            false => Voxels::U16(v.iter().map(|x| (x * 60000.0) as u16).collect()),
+        };
+        let d = VolumeData::new(name, ml.dims, voxels, ml.world_from_index).unwrap();
+        let mut sv = SceneVolume::new(Arc::new(d), tf("translucent"));
+        sv.window = window;
+        Scene::with_auto_camera(vec![sv])
+    };
+    let i16_scene = sixteen("ml-i16", true, [-100.0, 1400.0]);
+    let u16_scene = sixteen("ml-u16", false, [18000.0, 48000.0]);
     vec![
         ("one volume", one),
         ("pair (spacings, flipped x)", pair),
         ("nested", nested),
         ("disjoint", disjoint),
+        ("i16 with negative values", i16_scene),
+        ("u16", u16_scene),
     ]
 }
 
@@ -99,7 +119,6 @@ fn gpu_equals_cpu_for_every_method() {
 /// any upload) and more volumes than there are slots. The renderer keeps its scene.
 #[test]
 fn over_the_limits_is_a_clear_error() {
-    use lumivol_core::volume::{VolumeData, Voxels};
     let ctx = context();
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
     let pair = demo_scene("pair").unwrap();
@@ -199,7 +218,8 @@ fn random_scenes_gpu_equals_cpu() {
     }
 }
 
-/// All 8 slots at once: eight volumes with different affines, GPU = CPU.
+/// All 8 slots at once: eight volumes with different affines, GPU = CPU (l2-paper, whose
+/// 8-volume kernel llvmpipe compiles slowly, is left to the other tests).
 #[test]
 fn eight_volumes_gpu_equals_cpu() {
     let ctx = context();
@@ -221,7 +241,7 @@ fn eight_volumes_gpu_equals_cpu() {
     let scene = Scene::with_auto_camera(vols);
     renderer.set_scene(&scene).unwrap();
     let prepared = PreparedScene::new(&scene);
-    for m in [Method::Phong, Method::L1] {
+    for m in [Method::Phong, Method::L1, Method::L2] {
         let c = compare(
             &renderer.render_image(m, 32, 24).unwrap(),
             &render(&prepared, m, 32, 24, &|_| {}),
