@@ -109,15 +109,16 @@ fn composite(acc: ptr<function, Accum>, sigma: f32, emitted: vec3f, length: f32)
 // takes at most scene.samples_per_pass samples before it stores where it stopped
 // (llvmpipe's loop limit counts per dispatch, so a long ray takes several).
 fn march_ray(origin: vec3f, dir: vec3f, jitter: f32, st: ptr<function, MarchState>) {
+    if (*st).status == 2u {
+        return;
+    }
     let span = union_interval(origin, dir);
     if (*st).status == 0u {
         *st = MarchState(vec3f(0.0), 1.0, 0.0, -dot(dir, scene.light_dir), 0u, 1u);
         if !(span.x < span.y) {
             (*st).status = 2u;
+            return;
         }
-    }
-    if (*st).status == 2u {
-        return;
     }
     let step = scene.step_mm;
     var acc = Accum((*st).radiance, (*st).transmittance);
@@ -177,7 +178,7 @@ fn march_pixel(id: vec2u) {
     // One dispatch per frame (no sample limit): a fresh ray, and no state to keep.
     let resumable = scene.samples_per_pass != 0xffffffffu;
     let i = id.y * scene.width + id.x;
-    var st = MarchState(vec3f(0.0), 1.0, 0.0, 0.0, 0u, 0u);
+    var st: MarchState; // zeros: not started
     if resumable {
         st = march_states[i];
     }

@@ -2,8 +2,9 @@
 //! `shaders/common/bindings.wgsl`, and built from the core crate's prepared scene.
 
 use bytemuck::{Pod, Zeroable};
+use lumivol_core::Scene;
 use lumivol_core::l2_paper::scatter_pattern;
-use lumivol_core::prepared::{PreparedScene, PreparedVolume};
+use lumivol_core::prepared::PreparedVolume;
 use lumivol_core::transfer::LUT_SIZE;
 
 /// Volume slots per frame: one texture binding each (lavapipe has no binding arrays).
@@ -71,28 +72,12 @@ pub struct TexelMap {
 }
 
 impl SceneUniform {
-    /// The uniform for `scene` rendered at `width × height`.
-    pub fn new(scene: &PreparedScene, width: u32, height: u32) -> Self {
-        let mut u = Self::view(
-            &scene.camera,
-            scene.light_dir,
-            scene.irradiance,
-            scene.ambient,
-            &scene.settings,
-        );
-        (u.width, u.height, u.volume_count) = (width, height, scene.volumes.len() as u32);
-        u
-    }
-
-    /// The uniform's view part — camera, light and settings — alone: all a camera, light
-    /// or settings change needs (no volume is touched). Size and volume count are 0.
-    pub fn view(
-        c: &lumivol_core::camera::CameraFrame,
-        light_dir: glam::Vec3,
-        irradiance: glam::Vec3,
-        ambient: glam::Vec3,
-        s: &lumivol_core::settings::RenderSettings,
-    ) -> Self {
+    /// The uniform for `scene` with `volume_count` visible volumes: camera, light and
+    /// settings only, so a camera, light or settings change needs nothing else. The
+    /// frame's size is set per frame.
+    pub fn new(scene: &Scene, volume_count: u32) -> Self {
+        let c = scene.camera.frame();
+        let s = &scene.settings;
         let mut pattern = [[0.0; 4]; 15];
         for (p, sp) in pattern.iter_mut().zip(scatter_pattern()) {
             *p = [sp.offset.x, sp.offset.y, sp.offset.z, sp.falloff];
@@ -105,12 +90,12 @@ impl SceneUniform {
             cam_right: c.right.to_array(),
             height: 0,
             cam_up: c.up.to_array(),
-            volume_count: 0,
-            light_dir: light_dir.to_array(),
+            volume_count,
+            light_dir: scene.light.dir().to_array(),
             step_mm: s.step_mm,
-            irradiance: irradiance.to_array(),
+            irradiance: scene.light.irradiance,
             shadow_step_mm: s.shadow_step_mm,
-            ambient: ambient.to_array(),
+            ambient: scene.light.ambient,
             hg_g: s.hg_g,
             seed: s.seed,
             early_termination: s.early_termination,

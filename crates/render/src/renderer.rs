@@ -23,7 +23,7 @@ const WORKGROUP: u32 = 8;
 /// The GPU buffers of one scene: everything but the voxels is small (LUTs of
 /// 256 entries and majorant grids of one value per 8³ voxels).
 struct SceneBuffers {
-    prepared_uniform: SceneUniform,
+    uniform: SceneUniform,
     scene: wgpu::Buffer,
     volumes: wgpu::Buffer,
     lut: wgpu::Buffer,
@@ -212,15 +212,7 @@ impl Renderer {
         let same = content.len() == self.content.len()
             && content.iter().zip(&self.content).all(|(a, b)| a.same(b));
         if let (true, Some(b)) = (same, self.buffers.as_mut()) {
-            let mut u = SceneUniform::view(
-                &scene.camera.frame(),
-                scene.light.dir(),
-                glam::Vec3::from(scene.light.irradiance),
-                glam::Vec3::from(scene.light.ambient),
-                &scene.settings,
-            );
-            u.volume_count = b.prepared_uniform.volume_count;
-            b.prepared_uniform = u;
+            b.uniform = SceneUniform::new(scene, b.uniform.volume_count);
             b.bounds.step_mm = scene.settings.step_mm;
             b.bounds.shadow_step_mm = scene.settings.shadow_step_mm;
             return Ok(());
@@ -270,7 +262,7 @@ impl Renderer {
                     usage,
                 })
         };
-        let uniform = SceneUniform::new(&prepared, 1, 1);
+        let uniform = SceneUniform::new(scene, prepared.volumes.len() as u32);
         let (lo, hi) = scene.world_bounds().expect("validated: has volumes");
         let bounds = MarchBounds {
             diagonal_mm: (hi - lo).length(),
@@ -286,7 +278,7 @@ impl Renderer {
         let u = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
         let s = wgpu::BufferUsages::STORAGE;
         self.buffers = Some(SceneBuffers {
-            prepared_uniform: uniform,
+            uniform,
             scene: buf("scene", bytemuck::bytes_of(&uniform), u),
             volumes: buf("volumes", bytemuck::cast_slice(&vols), u),
             lut: buf("lut", bytemuck::cast_slice(&lut), s),
@@ -365,7 +357,7 @@ impl Renderer {
                 adapter: self.device.adapter_info().name,
             });
         }
-        let mut uniform = b.prepared_uniform;
+        let mut uniform = b.uniform;
         uniform.width = width;
         uniform.height = height;
         // One dispatch covers every sample: no limit, and no state to keep (march.wgsl).
