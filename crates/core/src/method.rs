@@ -32,7 +32,7 @@ macro_rules! methods {
         }
 
         impl Method {
-            /// Every interactive method, cheapest first.
+            /// Every interactive method, in the order the CLI, the viewer and the study list them.
             pub const ALL: &'static [Method] = &[$(Method::$arm),*];
 
             /// The name on the command line, in JSON output and in the study's CSV.
@@ -118,6 +118,7 @@ mod tests {
             assert_eq!(Method::from_name(m.name()), Some(m));
         }
         let mut names: Vec<_> = Method::ALL.iter().map(|m| m.name()).collect();
+        names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), Method::ALL.len());
         assert_eq!(Method::from_name("l3"), None);

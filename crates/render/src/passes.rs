@@ -17,10 +17,6 @@ pub const LOOP_BUDGET: u64 = 65_535 - 1_024;
 /// The most dispatches one frame may take; a frame that needs more is refused.
 pub const MAX_PASSES: u32 = 1024;
 
-/// Shadow sub-steps per iteration of the kernels' shadow loop (`shadow_depth` in
-/// shaders/common/shadow.wgsl).
-pub const SHADOW_SUBSTEPS_PER_ITERATION: u64 = 1;
-
 /// What bounds a ray's loop iterations: the scene's size and steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MarchBounds {
@@ -51,7 +47,7 @@ impl MarchBounds {
                 .ceil();
             let substeps = (reach + fine).min(u32::MAX as f64) as u64;
             let ao = AO_DIRECTIONS.len() * (1 + AO_SEGMENTS.len());
-            n += substeps.div_ceil(SHADOW_SUBSTEPS_PER_ITERATION) + ao as u64;
+            n += substeps + ao as u64;
         }
         if method.uses_scatter_samples() {
             n += MAX_SCATTER_SAMPLES as u64 * self.volumes as u64;
