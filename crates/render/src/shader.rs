@@ -109,23 +109,24 @@ pub fn constants(method: Method) -> String {
         .iter()
         .map(|d| format!("vec3f({:?}, {:?}, {:?})", d[0], d[1], d[2]))
         .collect();
-    s += &u("AO_DIRECTION_COUNT", dirs.len() as u32);
-    s += &u("AO_SEGMENT_COUNT", shadow::AO_SEGMENTS.len() as u32);
-    s += &format!(
-        "const AO_DIRECTIONS = array<vec3f, {}>({});\n",
-        dirs.len(),
-        dirs.join(", ")
-    );
     let segs: Vec<String> = shadow::AO_SEGMENTS
         .iter()
         .map(|v| format!("{v:?}"))
         .collect();
-    s += &format!(
-        "const AO_SEGMENTS = array<f32, {}>({});\n",
-        segs.len(),
-        segs.join(", ")
-    );
+    s += &u("AO_DIRECTION_COUNT", dirs.len() as u32);
+    s += &u("AO_SEGMENT_COUNT", segs.len() as u32);
+    s += &array("AO_DIRECTIONS", "vec3f", &dirs);
+    s += &array("AO_SEGMENTS", "f32", &segs);
     s
+}
+
+/// A WGSL constant array `name` of `ty` holding `items` (WGSL literals).
+fn array(name: &str, ty: &str, items: &[String]) -> String {
+    format!(
+        "const {name} = array<{ty}, {}>({});\n",
+        items.len(),
+        items.join(", ")
+    )
 }
 
 /// The loops over `volumes` slots, unrolled.
