@@ -43,7 +43,8 @@ fn surface_ratio(vs: VolumeSample, dir: vec3f, to_light: vec3f) -> f32 {
     }
     let n = -vs.gradient / len;
     let into = -dot(dir, n);
-    return select(min(into / max(dot(n, to_light), GRAZING_COSINE), MAX_RATE_RATIO), 0.0, into <= 0.0);
+    let lit = dot(n, to_light);
+    return select(min(into / max(lit, GRAZING_COSINE), MAX_RATE_RATIO), 0.0, into <= 0.0 || lit <= 0.0);
 }
 
 // `ratio` < 0 stands for Rust's None.

@@ -345,8 +345,10 @@ pub fn source(
 /// The half-space ratio of a surface sample `vs` seen along `dir` and lit from
 /// `to_light`: with outward normal `n = −∇s/|∇s|`, a point `u` mm into the matter lies
 /// `u·(−d·n)` deep and sees the light through `u·(−d·n)/(l·n)` mm of it, so the ratio is
-/// `(−d·n)/max(l·n, GRAZING_COSINE)`, at most [`MAX_RATE_RATIO`], 0 where the ray does
-/// not go deeper. `None` without a usable gradient.
+/// `(−d·n)/max(l·n, GRAZING_COSINE)`, at most [`MAX_RATE_RATIO`]; 0 where the ray does
+/// not go deeper, and 0 where the light comes from behind the surface (`l·n ≤ 0`): there
+/// the matter is lit through, not a half-space, and its light is held over the step
+/// rather than taken to fade at the grazing cap. `None` without a usable gradient.
 #[inline]
 pub fn surface_ratio(vs: &VolumeSample, dir: Vec3, to_light: Vec3) -> Option<f32> {
     let len = vs.gradient.length();
@@ -355,9 +357,10 @@ pub fn surface_ratio(vs: &VolumeSample, dir: Vec3, to_light: Vec3) -> Option<f32
     }
     let n = -vs.gradient / len;
     let into = -dir.dot(n);
-    Some(match into <= 0.0 {
+    let lit = n.dot(to_light);
+    Some(match into <= 0.0 || lit <= 0.0 {
         true => 0.0,
-        false => (into / n.dot(to_light).max(GRAZING_COSINE)).min(MAX_RATE_RATIO),
+        false => (into / lit.max(GRAZING_COSINE)).min(MAX_RATE_RATIO),
     })
 }
 
