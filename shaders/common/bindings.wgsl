@@ -112,9 +112,11 @@ struct VolumeSample {
 // What sample_point gives for one step: its total extinction, the radiance it emits
 // towards the eye (before the view transmittance in front of it) and its length (mm).
 struct PointSample {
+    // The summed extinction at the sample (the next step's sigma_prev).
     sigma: f32,
     emitted: vec3f,
-    length: f32,
+    // The step's optical depth along the view.
+    tau: f32,
     // The half-space ratio later steps fall back on (march::shade_step's carry).
     carry: f32,
 }

@@ -1,5 +1,5 @@
-// The front-to-back march shared by every method: sample placement, the step's front,
-// the in-step light attenuation and compositing. Twin: lumivol_core::march. The kernel
+// The front-to-back march shared by every method: sample placement, the optical depth
+// of steps whose extinction changes, the in-step light attenuation and compositing. Twin: lumivol_core::march. The kernel
 // file supplies light_sample and the per-volume source; sample_point (the loop
 // over volumes) is generated per volume count by the composer, as are the other loops.
 
@@ -15,12 +15,59 @@ fn shade_sample(vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
     return s;
 }
 
-fn step_front(origin: vec3f, dir: vec3f, front_min: f32, t: f32, sigma: f32, sigma_prev: f32) -> f32 {
-    if sigma * (t - front_min) <= THICK_STEP_TAU || sigma_prev >= 0.5 * sigma {
-        return front_min;
+// Twin: lumivol_core::march::StepDepth; `valid` false stands for Rust's None.
+struct StepDepth {
+    valid: bool,
+    tau: f32,
+    tau_centre: f32,
+    centre: f32,
+    cell_mid: f32,
+}
+
+fn step_depth(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, sigma: f32, ratio: f32) -> StepDepth {
+    var d: StepDepth;
+    d.valid = false;
+    let length = t - front;
+    if abs(sigma - sigma_prev) * length <= THICK_STEP_TAU {
+        return d;
     }
-    var lo = front_min;
-    var hi = t;
+    let h = length / f32(THICK_STEP_CELLS);
+    var cum: array<f32, THICK_STEP_CUM>;
+    cum[0] = 0.0;
+    for (var j = 0u; j < THICK_STEP_CELLS; j++) {
+        let x = origin + (front + (f32(j) + 0.5) * h) * dir;
+        cum[j + 1u] = cum[j] + extinction_at(x) * h;
+    }
+    let tau = cum[THICK_STEP_CELLS];
+    if tau <= 0.0 {
+        // The matter starts behind the last cell's midpoint (or there is none).
+        if sigma <= 0.0 {
+            return d;
+        }
+        let face = face_between(origin, dir, t - 0.5 * h, t, sigma);
+        return StepDepth(true, sigma * (t - face), 0.0, face, t);
+    }
+    let median = emission_median(tau, ratio);
+    var j = 0u;
+    for (; j + 1u < THICK_STEP_CELLS && cum[j + 1u] <= median; j++) {}
+    // A face the cells do not resolve, at or before the emission's median.
+    var before = sigma_prev;
+    for (var f = 0u; f <= j; f++) {
+        let sigma_cell = (cum[f + 1u] - cum[f]) / h;
+        if sigma_cell * h > FACE_CELL_TAU && before < 0.5 * sigma_cell {
+            let mid = front + (f32(f) + 0.5) * h;
+            let face = face_between(origin, dir, max(mid - h, front), mid, sigma_cell);
+            return StepDepth(true, cum[f] + sigma_cell * (mid + 0.5 * h - face) + (tau - cum[f + 1u]), 0.0, face, mid);
+        }
+        before = sigma_cell;
+    }
+    let within = clamp((median - cum[j]) / (cum[j + 1u] - cum[j]), 0.0, 1.0);
+    return StepDepth(true, tau, median, front + (f32(j) + within) * h, front + (f32(j) + 0.5) * h);
+}
+
+fn face_between(origin: vec3f, dir: vec3f, lo_in: f32, hi_in: f32, sigma: f32) -> f32 {
+    var lo = lo_in;
+    var hi = hi_in;
     for (var i = 0u; i < ENTRY_MAX_BISECTIONS; i++) {
         if (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
             break;
@@ -32,7 +79,37 @@ fn step_front(origin: vec3f, dir: vec3f, front_min: f32, t: f32, sigma: f32, sig
             lo = mid;
         }
     }
-    return 0.5 * (lo + hi);
+    return hi;
+}
+
+// Twin: lumivol_core::march::light_ratio; `dom.valid` false stands for None.
+fn light_ratio(dom: VolumeSample, dir: vec3f, to_light: vec3f, carry: f32) -> f32 {
+    if !METHOD_SHADOWS {
+        return 0.0;
+    }
+    if !dom.valid {
+        return max(carry, 0.0);
+    }
+    return in_step_rate(dom.surfaceness, surface_ratio(dom, dir, to_light), 1.0, carry);
+}
+
+// Twin: lumivol_core::march::LinearStep.
+struct LinearStep {
+    tau: f32,
+    tau_centre: f32,
+    centre: f32,
+}
+
+fn linear_step(a: f32, b: f32, length: f32, ratio: f32) -> LinearStep {
+    let tau = 0.5 * (a + b) * length;
+    let tau_centre = emission_median(tau, ratio);
+    let disc = max(a * a + 2.0 * (b - a) * tau_centre / length, 0.0);
+    return LinearStep(tau, tau_centre, min(2.0 * tau_centre / (a + sqrt(disc)), length));
+}
+
+fn emission_median(tau: f32, ratio: f32) -> f32 {
+    let a = 1.0 + max(ratio, 0.0);
+    return -log(0.5 * (1.0 + exp(-a * tau))) / a;
 }
 
 // The half-space ratio, or -1 without a usable gradient (Rust: None).
@@ -67,26 +144,28 @@ struct StepShares {
     sigma: f32,
     rate: f32,
     length: f32,
+    lead: f32,
     ambient: f32,
     light: f32,
 }
 
-fn step_shares(sigma: f32, rate: f32, length: f32) -> StepShares {
+fn step_shares(sigma: f32, rate: f32, length: f32, lead: f32) -> StepShares {
     let ambient = step_integral(sigma, length);
     var light = ambient;
     if rate != 0.0 {
-        light = step_integral(sigma + rate, length);
+        light = exp(lead) * step_integral(sigma + rate, length);
     }
-    return StepShares(sigma, rate, length, ambient, light);
+    return StepShares(sigma, rate, length, lead, ambient, light);
 }
 
 fn emit(vs: VolumeSample, s: Source, shares: StepShares) -> vec3f {
     var e = s.light * shares.light;
     if any(s.ms != vec3f(0.0)) {
-        let ms_share = vec3f(
-            step_integral(shares.sigma + s.ms_rate.x * shares.rate, shares.length),
-            step_integral(shares.sigma + s.ms_rate.y * shares.rate, shares.length),
-            step_integral(shares.sigma + s.ms_rate.z * shares.rate, shares.length),
+        let k = s.ms_rate;
+        let ms_share = exp(k * shares.lead) * vec3f(
+            step_integral(shares.sigma + k.x * shares.rate, shares.length),
+            step_integral(shares.sigma + k.y * shares.rate, shares.length),
+            step_integral(shares.sigma + k.z * shares.rate, shares.length),
         );
         e += s.ms * ms_share;
     }
@@ -98,12 +177,12 @@ struct Accum {
     transmittance: f32,
 }
 
-fn composite(acc: ptr<function, Accum>, sigma: f32, emitted: vec3f, length: f32) {
-    if sigma <= 0.0 {
+fn composite(acc: ptr<function, Accum>, tau: f32, emitted: vec3f) {
+    if tau <= 0.0 {
         return;
     }
     (*acc).radiance += (*acc).transmittance * emitted;
-    (*acc).transmittance *= exp(-sigma * length);
+    (*acc).transmittance *= exp(-tau);
 }
 
 // Twin: lumivol_core::march::march_ray, resumable: the ray continues from `st` and
@@ -141,9 +220,9 @@ fn march_ray(origin: vec3f, dir: vec3f, jitter: f32, st: ptr<function, MarchStat
             break;
         }
         taken += 1u;
-        let ps = sample_point(origin, dir, t, max(t - step, span.x), sigma_prev, carry);
+        let ps = sample_point(origin, dir, max(t - step, span.x), t, sigma_prev, carry);
         carry = ps.carry;
-        composite(&acc, ps.sigma, ps.emitted, ps.length);
+        composite(&acc, ps.tau, ps.emitted);
         // Only an empty sample asks how far the emptiness reaches.
         if ps.sigma == 0.0 && scene.empty_space_skipping != 0u {
             k = next_sample(k, span.x, t + empty_skip(origin + t * dir, dir), span.y, jitter, step);

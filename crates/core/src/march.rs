@@ -5,10 +5,11 @@
 //! [`crate::l2`]). Twin of `shaders/common/march.wgsl`.
 //!
 //! A sample at `t` stands for the step `[t − Δ, t]` behind it (the first one for
-//! `[t_enter, t]`), with the sample's extinction and material. Where that step is
-//! optically thick and the previous sample thin, the step starts at the dense entry
-//! instead, found by bisection ([`step_front`]). The light is taken at the step's front
-//! and attenuated inside the step analytically ([`in_step_rate`]), so that a point
+//! `[t_enter, t]`), with the sample's extinction and material. Where the extinction
+//! changes by more than [`THICK_STEP_TAU`] optical depths across the step (a surface or
+//! a ramp), the step's optical depth is integrated in [`THICK_STEP_CELLS`] cells and the
+//! step is shaded where its emission is centred ([`step_depth`]). The light inside the
+//! step follows its optical depth analytically ([`in_step_rate`]), so that a point
 //! sample of dense matter does not stand for the light at a random depth in it.
 
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -21,20 +22,34 @@ use crate::image::Image;
 use crate::math::step_integral;
 use crate::prepared::PreparedScene;
 use crate::rng::pixel_jitter;
-use crate::sample::{GRADIENT_EPS, VolumeSample, regradient, sample_volume};
+use crate::sample::{GRADIENT_EPS, VolumeSample, sample_volume};
 use crate::shading::{facing_normal, phase_split, shade_response};
 use crate::traversal::{empty_skip, extinction_at, next_sample, union_interval};
 
 pub use crate::method::Method;
 
-/// A step is thick, and its dense entry is looked for, above this optical depth.
+/// A step is integrated in cells when its end samples' extinctions differ by more than
+/// this optical depth over its length.
 pub const THICK_STEP_TAU: f32 = 0.1;
 
-/// The entry bisection stops once its bracket holds less than this optical depth.
+/// Cells (midpoint samples of the summed extinction) of a step integrated in cells.
+pub const THICK_STEP_CELLS: usize = 8;
+
+/// A cell holding more than this optical depth behind one of less than half its
+/// extinction holds a face the cells do not resolve: it is bisected ([`face_between`]).
+pub const FACE_CELL_TAU: f32 = 0.1;
+
+/// The face bisection stops once its bracket holds less than this optical depth.
 pub const ENTRY_TAU_TOLERANCE: f32 = 0.02;
 
-/// Most bisection steps when locating a dense entry (a bracket of Δ/4096).
+/// Most bisection steps when locating a face (a bracket of 1/4096 of two cells).
 pub const ENTRY_MAX_BISECTIONS: u32 = 12;
+
+/// The most optical depth to the light by which a step's front is taken to be brighter
+/// than the point its light was taken at (see [`StepShares::lead`]): the half-space
+/// extrapolation `e^{lead}` is trusted up to a factor `e`, so that a ratio that does not
+/// fit the matter's real shape cannot multiply a shadow ray's transmittance without bound.
+pub const MAX_LEAD: f32 = 1.0;
 
 /// Light cosines below this count as grazing in [`in_step_rate`].
 pub const GRAZING_COSINE: f32 = 0.05;
@@ -139,22 +154,19 @@ pub fn march_ray(scene: &PreparedScene, method: Method, ray: &Ray, jitter: f32) 
         }
         let x = ray.origin + t * ray.dir;
         let sigma = gather(scene, x, &mut samples);
-        if sigma > 0.0 {
-            let front_min = (t - step).max(t0);
-            let front = step_front(scene, ray, front_min, t, sigma, sigma_prev);
-            let emitted;
-            (emitted, carry) = shade_step(
+        if sigma > 0.0 || sigma_prev > 0.0 {
+            let front = (t - step).max(t0);
+            let shaded = shade_step(
                 scene,
                 method,
                 ray,
-                front,
-                front > front_min,
-                t,
-                sigma,
+                (front, t),
+                (sigma_prev, sigma),
                 carry,
                 &mut samples,
             );
-            composite(&mut acc, sigma, emitted, t - front);
+            carry = shaded.carry;
+            composite(&mut acc, shaded.tau, shaded.emitted);
         }
         // Only an empty sample asks how far the emptiness reaches, so samples with
         // matter pay nothing for the skipping.
@@ -182,23 +194,97 @@ pub fn gather(scene: &PreparedScene, x: Vec3, samples: &mut Vec<Option<VolumeSam
     sigma
 }
 
-/// Where the step ending at sample `t` (extinction `sigma`) starts: `front_min`
-/// (`t − Δ`, or the ray's entry), unless the step is optically thick
-/// (`σ·(t − front_min) >` [`THICK_STEP_TAU`]) and the previous sample thin
-/// (`sigma_prev < σ/2`). Then the dense entry — where the summed extinction first
-/// reaches `σ/2` — is bisected to within [`ENTRY_TAU_TOLERANCE`] of optical depth.
-pub fn step_front(
+/// A step whose extinction changes across it, integrated in [`THICK_STEP_CELLS`] cells.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepDepth {
+    /// Optical depth of the whole step (midpoint rule over the cells).
+    pub tau: f32,
+    /// Optical depth from the step's front to where its emission is centred.
+    pub tau_centre: f32,
+    /// Where that is, mm along the ray (σ taken constant in each cell).
+    pub centre: f32,
+    /// The midpoint of the cell holding it, where the extinction is certainly positive.
+    pub cell_mid: f32,
+}
+
+/// The optical depth of the step `[front, t]` whose end samples have extinctions
+/// `sigmas = (σ_prev, σ)` (per mm), integrated in [`THICK_STEP_CELLS`] cells when they
+/// differ by more than [`THICK_STEP_TAU`] over the step (`None` otherwise, and when
+/// the cells hold no matter). The centre is the median of the step's emission when the
+/// light's optical depth grows `ratio` times as fast as the view's
+/// ([`emission_median`]).
+pub fn step_depth(
     scene: &PreparedScene,
     ray: &Ray,
-    front_min: f32,
-    t: f32,
-    sigma: f32,
-    sigma_prev: f32,
-) -> f32 {
-    if sigma * (t - front_min) <= THICK_STEP_TAU || sigma_prev >= 0.5 * sigma {
-        return front_min;
+    (front, t): (f32, f32),
+    (sigma_prev, sigma): (f32, f32),
+    ratio: f32,
+) -> Option<StepDepth> {
+    let length = t - front;
+    if (sigma - sigma_prev).abs() * length <= THICK_STEP_TAU {
+        return None;
     }
-    let (mut lo, mut hi) = (front_min, t);
+    let h = length / THICK_STEP_CELLS as f32;
+    let mut cum = [0.0f32; THICK_STEP_CELLS + 1];
+    for j in 0..THICK_STEP_CELLS {
+        let x = ray.origin + (front + (j as f32 + 0.5) * h) * ray.dir;
+        cum[j + 1] = cum[j] + extinction_at(scene, x) * h;
+    }
+    let tau = cum[THICK_STEP_CELLS];
+    if tau <= 0.0 {
+        // The matter starts behind the last cell's midpoint (or there is none).
+        if sigma <= 0.0 {
+            return None;
+        }
+        let face = face_between(scene, ray, (t - 0.5 * h, t), sigma);
+        return Some(StepDepth {
+            tau: sigma * (t - face),
+            tau_centre: 0.0,
+            centre: face,
+            cell_mid: t,
+        });
+    }
+    let median = emission_median(tau, ratio);
+    let mut j = 0;
+    while j + 1 < THICK_STEP_CELLS && cum[j + 1] <= median {
+        j += 1;
+    }
+    // A face the cells do not resolve, at or before the emission's median: find it,
+    // and start the step's light there.
+    let mut before = sigma_prev;
+    for f in 0..=j {
+        let sigma_cell = (cum[f + 1] - cum[f]) / h;
+        if sigma_cell * h > FACE_CELL_TAU && before < 0.5 * sigma_cell {
+            let mid = front + (f as f32 + 0.5) * h;
+            let face = face_between(scene, ray, ((mid - h).max(front), mid), sigma_cell);
+            return Some(StepDepth {
+                tau: cum[f] + sigma_cell * (mid + 0.5 * h - face) + (tau - cum[f + 1]),
+                tau_centre: 0.0,
+                centre: face,
+                cell_mid: mid,
+            });
+        }
+        before = sigma_cell;
+    }
+    let cell_mid = front + (j as f32 + 0.5) * h;
+    let cell_tau = cum[j + 1] - cum[j];
+    let within = ((median - cum[j]) / cell_tau).clamp(0.0, 1.0);
+    Some(StepDepth {
+        tau,
+        tau_centre: median,
+        centre: front + (j as f32 + within) * h,
+        cell_mid,
+    })
+}
+
+/// Where, between `lo` and `hi` (mm along `ray`), the summed extinction first reaches
+/// half of `sigma` (per mm): bisected until the bracket holds less than
+/// [`ENTRY_TAU_TOLERANCE`] optical depths, at most [`ENTRY_MAX_BISECTIONS`] times, and
+/// the bracket's far end returned, so that the point holds matter (`hi` itself when
+/// `σ(hi) ≥ σ/2` is all that is known). For a linear ramp of σ this is the equivalent
+/// sharp face.
+pub fn face_between(scene: &PreparedScene, ray: &Ray, (lo, hi): (f32, f32), sigma: f32) -> f32 {
+    let (mut lo, mut hi) = (lo, hi);
     for _ in 0..ENTRY_MAX_BISECTIONS {
         if (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
             break;
@@ -210,64 +296,150 @@ pub fn step_front(
             lo = mid;
         }
     }
-    0.5 * (lo + hi)
+    hi
 }
 
-/// The radiance emitted towards the eye by the step `[front, t]` (mm along `ray`) of
-/// total extinction `sigma`, before the view transmittance in front of it: each
-/// volume's [`Source`] weighted by its extinction and integrated over the step with
-/// [`step_integral`]. A moved front (a dense entry) is shaded with the gradients there.
-/// `carry` is the ratio [`in_step_rate`] falls back on; the one returned with the
-/// radiance is the entry's own half-space ratio after a dense entry, else `carry`.
-#[allow(clippy::too_many_arguments)]
+/// A step whose extinction is taken to change linearly between its end samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearStep {
+    /// Optical depth of the step (the trapezoid rule).
+    pub tau: f32,
+    /// Optical depth from the front to where the step's emission is centred.
+    pub tau_centre: f32,
+    /// Where that is, mm from the step's front.
+    pub centre: f32,
+}
+
+/// The [`LinearStep`] of a step of `length` mm whose ends have extinctions
+/// `(σ_prev, σ)` (per mm, `σ > 0`): `τ = ½(σ_prev + σ)L` (second order in the step,
+/// where the end sample alone, `σL`, puts every entry's matter half a step towards the
+/// eye), centred at the [`emission_median`] for the light's `ratio`, placed on the
+/// linear ramp `τ(u) = σ_prev·u + (σ − σ_prev)u²/(2L)`.
+#[inline]
+pub fn linear_step((a, b): (f32, f32), length: f32, ratio: f32) -> LinearStep {
+    let tau = 0.5 * (a + b) * length;
+    let tau_centre = emission_median(tau, ratio);
+    let disc = (a * a + 2.0 * (b - a) * tau_centre / length).max(0.0);
+    LinearStep {
+        tau,
+        tau_centre,
+        centre: (2.0 * tau_centre / (a + disc.sqrt())).min(length),
+    }
+}
+
+/// The optical depth (from a step's front) that halves the emission of a step of
+/// optical depth `tau` whose light fades `ratio` times as fast as the view:
+/// `−ln(½(1 + e^{−(1+r)τ}))/(1+r)`, `τ/2` for a thin step and `ln 2/(1+r)` for an
+/// opaque one.
+#[inline]
+pub fn emission_median(tau: f32, ratio: f32) -> f32 {
+    let a = 1.0 + ratio.max(0.0);
+    -(0.5 * (1.0 + (-a * tau).exp())).ln() / a
+}
+
+/// What a step sends towards the eye, and what it leaves of the view.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadedStep {
+    /// Radiance emitted towards the eye, before the view transmittance in front of it.
+    pub emitted: Vec3,
+    /// The step's optical depth along the view.
+    pub tau: f32,
+    /// The half-space ratio later steps fall back on (see [`in_step_rate`]).
+    pub carry: f32,
+}
+
+/// Shades the step `span = [front, t]` (mm along `ray`) whose end samples have
+/// extinctions `sigmas = (σ_prev, σ)`; `samples` hold the volumes at `t`. A step
+/// integrated in cells ([`step_depth`]) is shaded at its emission centre, with the
+/// volumes sampled there and its optical depth spread evenly over it; any other is
+/// shaded with the volumes at `t` as a [`linear_step`], its light taken where its
+/// extinction is centred. Each volume's [`Source`] is weighted by
+/// its extinction and integrated over the step with [`step_shares`]. `carry` is the
+/// ratio [`in_step_rate`] falls back on; the one returned is the step's own half-space
+/// ratio when the ray enters matter there (the previous sample thin), else `carry`.
 pub fn shade_step(
     scene: &PreparedScene,
     method: Method,
     ray: &Ray,
-    front: f32,
-    moved: bool,
-    t: f32,
-    sigma: f32,
+    span: (f32, f32),
+    sigmas: (f32, f32),
     carry: f32,
-    samples: &mut [Option<VolumeSample>],
-) -> (Vec3, f32) {
-    let xf = ray.origin + front * ray.dir;
-    let x = ray.origin + t * ray.dir;
-    let to_eye = -ray.dir;
-    let st = &scene.settings;
-    let mut dominant: Option<VolumeSample> = None;
-    for (vol, vs) in scene.volumes.iter().zip(samples.iter_mut()) {
-        let Some(vs) = vs else { continue };
-        if moved {
-            regradient(vol, xf, st.surface_gradient, vs);
-        }
-        if dominant.is_none_or(|d| vs.material.sigma > d.material.sigma) {
-            dominant = Some(*vs);
-        }
-    }
+    samples: &mut Vec<Option<VolumeSample>>,
+) -> ShadedStep {
+    let (front, t) = span;
     let length = t - front;
-    let light = light_sample(scene, method, xf, sigma);
-    let (rate, carry) = match (method.shadows(), dominant) {
+    let empty = ShadedStep {
+        emitted: Vec3::ZERO,
+        tau: 0.0,
+        carry,
+    };
+    let hint = light_ratio(method, dominant(samples), ray.dir, scene.light_dir, carry);
+    let depth = step_depth(scene, ray, span, sigmas, hint);
+    let (x, xl, sigma, tau, rtau) = match depth {
+        Some(d) => {
+            let xl = ray.origin + d.centre * ray.dir;
+            let sigma = gather(scene, xl, samples);
+            if sigma > 0.0 {
+                (xl, xl, sigma, d.tau, d.tau_centre)
+            } else {
+                // The centre fell in front of the matter in its cell: its light is the
+                // light at the matter's face, and the matter is shaded in the cell.
+                let x = ray.origin + d.cell_mid * ray.dir;
+                (x, xl, gather(scene, x, samples), d.tau, 0.0)
+            }
+        }
+        None if sigmas.1 > 0.0 => {
+            let r = linear_step(sigmas, length, hint);
+            let xl = ray.origin + (front + r.centre) * ray.dir;
+            let (mut x, mut sigma) = (ray.origin + t * ray.dir, sigmas.1);
+            // An optically thick step emits near its front: shade it there.
+            if r.tau > THICK_STEP_TAU {
+                let s = gather(scene, xl, samples);
+                match s > 0.0 {
+                    true => (x, sigma) = (xl, s),
+                    false => sigma = gather(scene, x, samples),
+                }
+            }
+            (x, xl, sigma, r.tau, r.tau_centre)
+        }
+        None => return empty,
+    };
+    if sigma <= 0.0 || tau <= 0.0 {
+        return empty;
+    }
+    let sigma_step = tau / length;
+    let light = light_sample(scene, method, xl, sigma);
+    let (rate, next_carry) = match (method.shadows(), dominant(samples)) {
         (true, Some(d)) => {
             let ratio = surface_ratio(&d, ray.dir, scene.light_dir);
-            let rate = in_step_rate(d.surfaceness, ratio, sigma, carry);
-            (rate, ratio.filter(|_| moved).unwrap_or(carry))
+            let rate = in_step_rate(d.surfaceness, ratio, sigma_step, carry);
+            let entering = depth.is_some() && sigmas.0 * length <= THICK_STEP_TAU;
+            (rate, ratio.filter(|_| entering).unwrap_or(carry))
         }
         _ => (0.0, carry),
     };
-    let shares = step_shares(sigma, rate, length);
+    // The light was taken `rtau` optical depths into the step: `rate/σ` times that is
+    // how much more of it arrived at the step's front, as far as MAX_LEAD trusts it.
+    let lead = (rate / sigma_step * rtau).min(MAX_LEAD);
+    let shares = step_shares(sigma_step, rate, length, lead);
+    let to_eye = -ray.dir;
     let mut emitted = Vec3::ZERO;
     for (i, vs) in samples.iter().enumerate() {
         let Some(vs) = vs else { continue };
         let s = source(scene, method, i, x, vs, to_eye, &light);
         emitted += emit(vs, &s, &shares);
     }
-    (emitted, carry)
+    ShadedStep {
+        emitted: emitted * (sigma_step / sigma),
+        tau,
+        carry: next_carry,
+    }
 }
 
 /// What every volume of one step shares: the step's total extinction `sigma` (per mm),
-/// in-step `rate` (per mm) and `length` (mm), and the two integrals all volumes use,
-/// computed once per step: `∫e^{−σu}` (ambient) and `∫e^{−(σ+k)u}` (light).
+/// in-step `rate` (per mm) and `length` (mm), how many optical depths `lead` the light
+/// was taken behind the front, and the two integrals all volumes use, computed once per
+/// step: `∫e^{−σu}` (ambient) and `e^{lead}∫e^{−(σ+k)u}` (light).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepShares {
     /// Total extinction of the step, per mm.
@@ -276,37 +448,45 @@ pub struct StepShares {
     pub rate: f32,
     /// Step length, mm.
     pub length: f32,
+    /// Optical depth to the light between the step's front and where its light was
+    /// taken (`k·u*`).
+    pub lead: f32,
     /// `∫₀ᴸ e^{−σu} du`, mm.
     pub ambient: f32,
-    /// `∫₀ᴸ e^{−(σ+k)u} du`, mm (the ambient's when `k = 0`, as for Phong).
+    /// `e^{lead}∫₀ᴸ e^{−(σ+k)u} du`, mm (the ambient's when `k = 0`, as for Phong).
     pub light: f32,
 }
 
 /// The [`StepShares`] of a step.
 #[inline]
-pub fn step_shares(sigma: f32, rate: f32, length: f32) -> StepShares {
+pub fn step_shares(sigma: f32, rate: f32, length: f32, lead: f32) -> StepShares {
     let ambient = step_integral(sigma, length);
     let light = match rate == 0.0 {
         true => ambient,
-        false => step_integral(sigma + rate, length),
+        false => lead.exp() * step_integral(sigma + rate, length),
     };
     StepShares {
         sigma,
         rate,
         length,
+        lead,
         ambient,
         light,
     }
 }
 
 /// What volume sample `vs` with source `s` emits over the step of `shares`:
-/// `σᵢ·(light·∫e^{−(σ+k)u} + ms·∫e^{−(σ+κk)u} + ambient·∫e^{−σu})`; the per-channel
+/// `σᵢ·(light·e^{lead}∫e^{−(σ+k)u} + ms·e^{κ·lead}∫e^{−(σ+κk)u} + ambient·∫e^{−σu})`;
+/// the per-channel
 /// multiple-scattering integrals only where there is multiply scattered light (L2).
 #[inline]
 pub fn emit(vs: &VolumeSample, s: &Source, shares: &StepShares) -> Vec3 {
     let mut e = s.light * shares.light;
     if s.ms != Vec3::ZERO {
-        let share = |kappa: f32| step_integral(shares.sigma + kappa * shares.rate, shares.length);
+        let share = |kappa: f32| {
+            (kappa * shares.lead).exp()
+                * step_integral(shares.sigma + kappa * shares.rate, shares.length)
+        };
         e += s.ms * Vec3::new(share(s.ms_rate.x), share(s.ms_rate.y), share(s.ms_rate.z));
     }
     vs.material.sigma * (e + s.ambient * shares.ambient)
@@ -342,13 +522,44 @@ pub fn source(
     }
 }
 
+/// The volume sample with the largest extinction (the one whose surface shapes the
+/// step's light), if any.
+#[inline]
+pub fn dominant(samples: &[Option<VolumeSample>]) -> Option<VolumeSample> {
+    samples.iter().flatten().copied().reduce(|a, b| {
+        if b.material.sigma > a.material.sigma {
+            b
+        } else {
+            a
+        }
+    })
+}
+
+/// How many times as fast as the view's the light's optical depth grows at the
+/// `dominant` sample ([`in_step_rate`] per unit extinction; `carry` without one, 0 for a
+/// method without shadows): where a step's emission is centred depends on it.
+#[inline]
+pub fn light_ratio(
+    method: Method,
+    dominant: Option<VolumeSample>,
+    dir: Vec3,
+    to_light: Vec3,
+    carry: f32,
+) -> f32 {
+    match (method.shadows(), dominant) {
+        (false, _) => 0.0,
+        (true, None) => carry.max(0.0),
+        (true, Some(d)) => {
+            in_step_rate(d.surfaceness, surface_ratio(&d, dir, to_light), 1.0, carry)
+        }
+    }
+}
+
 /// The half-space ratio of a surface sample `vs` seen along `dir` and lit from
 /// `to_light`: with outward normal `n = −∇s/|∇s|`, a point `u` mm into the matter lies
 /// `u·(−d·n)` deep and sees the light through `u·(−d·n)/(l·n)` mm of it, so the ratio is
-/// `(−d·n)/max(l·n, GRAZING_COSINE)`, at most [`MAX_RATE_RATIO`]; 0 where the ray does
-/// not go deeper, and 0 where the light comes from behind the surface (`l·n ≤ 0`): there
-/// the matter is lit through, not a half-space, and its light is held over the step
-/// rather than taken to fade at the grazing cap. `None` without a usable gradient.
+/// `(−d·n)/max(l·n, GRAZING_COSINE)`, at most [`MAX_RATE_RATIO`], 0 where the ray does
+/// not go deeper. `None` without a usable gradient.
 #[inline]
 pub fn surface_ratio(vs: &VolumeSample, dir: Vec3, to_light: Vec3) -> Option<f32> {
     let len = vs.gradient.length();
@@ -408,15 +619,15 @@ pub fn shade_sample(
     }
 }
 
-/// Front-to-back compositing of one step of length `length` (mm) with total extinction
-/// `sigma` (per mm) that emits `emitted` towards the eye: exact for any step length.
+/// Front-to-back compositing of one step of optical depth `tau` that emits `emitted`
+/// towards the eye: exact for any step length.
 #[inline]
-pub fn composite(acc: &mut Accum, sigma: f32, emitted: Vec3, length: f32) {
-    if sigma <= 0.0 {
+pub fn composite(acc: &mut Accum, tau: f32, emitted: Vec3) {
+    if tau <= 0.0 {
         return;
     }
     acc.radiance += acc.transmittance * emitted;
-    acc.transmittance *= (-sigma * length).exp();
+    acc.transmittance *= (-tau).exp();
 }
 
 #[cfg(test)]
@@ -434,7 +645,7 @@ mod tests {
             let len = 10.0 / n as f32;
             for _ in 0..n {
                 let emitted = 0.3 * Vec3::splat(2.0) * step_integral(0.3, len);
-                composite(&mut acc, 0.3, emitted, len);
+                composite(&mut acc, 0.3 * len, emitted);
             }
             (acc.radiance.x, acc.transmittance)
         };

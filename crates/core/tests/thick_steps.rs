@@ -93,8 +93,10 @@ fn half_space_single_scattering_at_any_step() {
 
 /// Δ and Δs changed independently on an opaque TF (σ ≈ 9/mm) on a ball with a one-voxel
 /// edge: the L1 image moves by less than 30 % relRMSE from the finest setting. The
-/// issue's target is 5 %; measured 2026-12-14: 17.5 % at Δ 0.5 / Δs 1 , 22 % at Δ 1 / Δs 0.25 and 25 % at Δ 2 / Δs 0.5 — not reached
-/// (the half-space test above, with a sharp face, is within 5 %).
+/// issue's target is 5 %, not reached. Measured 2026-12-14 with steps integrated in
+/// cells: 10.6 % at Δ 0.5 / Δs 1, 16.1 % at Δ 1 / Δs 0.25, 6.6 % at 0.25 / 2, 18.9 % at
+/// 2 / 0.5 and 11.3 % at 0.5 / 0.05 (17.5, 22, –, 25 and – % with the bisection alone);
+/// the half-space test above, with a sharp face, is within 5 %.
 #[test]
 fn opaque_l1_is_independent_of_each_step() {
     let affine = Mat4::from_scale(Vec3::splat(1.0));

@@ -6,7 +6,7 @@
 //! Other drivers have no such limit and take one dispatch.
 
 use lumivol_core::Method;
-use lumivol_core::march::ENTRY_MAX_BISECTIONS;
+use lumivol_core::march::{ENTRY_MAX_BISECTIONS, THICK_STEP_CELLS};
 use lumivol_core::settings::MAX_SCATTER_SAMPLES;
 use lumivol_core::shadow::{AO_DIRECTIONS, AO_SEGMENTS, SHADOW_START_TAU};
 
@@ -34,10 +34,12 @@ pub struct MarchBounds {
 
 impl MarchBounds {
     /// The most loop iterations one primary sample of `method` can take (shadow ray,
-    /// ambient occlusion, entry bisection, scatter samples and the sample itself), as
+    /// ambient occlusion, the cells of a thick step, scatter samples and the sample itself), as
     /// the 8 lanes of a llvmpipe SIMD group run their loops together.
     pub fn iterations_per_sample(&self, method: Method) -> u64 {
-        let mut n = 1 + ENTRY_MAX_BISECTIONS as u64;
+        // The sample, the cells of a step whose extinction changes, their two searches
+        // (the median, a face) and a face's bisection.
+        let mut n = 1 + 3 * THICK_STEP_CELLS as u64 + ENTRY_MAX_BISECTIONS as u64;
         if method.shadows() {
             let ds = self.shadow_step_mm as f64;
             let reach = (self.diagonal_mm as f64 / ds).ceil() + 1.0;

@@ -93,8 +93,12 @@ pub fn constants(method: Method) -> String {
     s += &f("BRICK", lumivol_core::majorant::BRICK as f32);
     s += &f("GRADIENT_EPS", sample::GRADIENT_EPS);
     s += &f("THICK_STEP_TAU", march::THICK_STEP_TAU);
+    s += &u("THICK_STEP_CELLS", march::THICK_STEP_CELLS as u32);
+    s += &f("MAX_LEAD", march::MAX_LEAD);
+    s += &f("FACE_CELL_TAU", march::FACE_CELL_TAU);
     s += &f("ENTRY_TAU_TOLERANCE", march::ENTRY_TAU_TOLERANCE);
     s += &u("ENTRY_MAX_BISECTIONS", march::ENTRY_MAX_BISECTIONS);
+    s += &u("THICK_STEP_CUM", march::THICK_STEP_CELLS as u32 + 1);
     s += &f("GRAZING_COSINE", march::GRAZING_COSINE);
     s += &f("MAX_RATE_RATIO", march::MAX_RATE_RATIO);
     s += &f("SHADOW_START_TAU", shadow::SHADOW_START_TAU);
@@ -155,49 +159,95 @@ fn loops(volumes: usize) -> String {
 /// The generated `sample_point`: `march::gather` and `march::shade_step`, unrolled.
 fn sample_point(volumes: usize) -> String {
     let each = |f: &dyn Fn(usize) -> String| (0..volumes).map(f).collect::<String>();
-    let gather = each(&|k| {
-        format!(
-            "    var vs{k} = sample_volume_{k}(x);\n    if vs{k}.valid {{ sigma += vs{k}.material.sigma; }}\n"
-        )
-    });
-    let front = each(&|k| {
-        format!(
-            "    if moved && vs{k}.valid {{ regradient_{k}(xf, &vs{k}); }}\n    dom = dominant(dom, vs{k});\n"
-        )
-    });
+    let gather = |at: &str| {
+        each(&|k| {
+            format!(
+                "        vs{k} = sample_volume_{k}({at});\n        if vs{k}.valid {{ sigma += vs{k}.material.sigma; }}\n"
+            )
+        })
+    };
+    let declare = each(&|k| format!("    var vs{k}: VolumeSample;\n"));
+    let dominant = each(&|k| format!("    dom = dominant(dom, vs{k});\n"));
     let emit = each(&|k| {
         format!(
             "    if vs{k}.valid {{ emitted += emit(vs{k}, source_{k}(x, vs{k}, -dir, light), shares); }}\n"
         )
     });
     format!(
-        "fn sample_point(origin: vec3f, dir: vec3f, t: f32, front_min: f32, sigma_prev: f32, carry: f32) -> PointSample {{
-    let x = origin + t * dir;
+        "fn sample_point(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, carry: f32) -> PointSample {{
+    var x = origin + t * dir;
     var sigma = 0.0;
-{gather}    if sigma <= 0.0 {{
-        return PointSample(0.0, vec3f(0.0), 0.0, carry);
+{declare}    {{
+{gather_t}    }}
+    let sigma_t = sigma;
+    let empty = PointSample(sigma_t, vec3f(0.0), 0.0, carry);
+    if sigma_t <= 0.0 && sigma_prev <= 0.0 {{
+        return empty;
     }}
-    let front = step_front(origin, dir, front_min, t, sigma, sigma_prev);
-    let xf = origin + front * dir;
-    let moved = front > front_min;
+    let length = t - front;
     var dom: VolumeSample;
     dom.valid = false;
-{front}    let length = t - front;
-    let light = light_sample(xf, sigma);
+{dominant}    let hint = light_ratio(dom, dir, scene.light_dir, carry);
+    let depth = step_depth(origin, dir, front, t, sigma_prev, sigma_t, hint);
+    var xl: vec3f;
+    var tau: f32;
+    var lead_tau: f32;
+    if !depth.valid {{
+        if sigma_t <= 0.0 {{
+            return empty;
+        }}
+        let r = linear_step(sigma_prev, sigma_t, length, hint);
+        xl = origin + (front + r.centre) * dir;
+        tau = r.tau;
+        lead_tau = r.tau_centre;
+        // An optically thick step emits near its front: shade it there.
+        if tau > THICK_STEP_TAU {{
+            sigma = 0.0;
+{gather_l}            if sigma > 0.0 {{
+                x = xl;
+            }} else {{
+                sigma = 0.0;
+{gather_t2}            }}
+        }}
+    }} else {{
+        x = origin + depth.centre * dir;
+        sigma = 0.0;
+{gather_x}        xl = x;
+        tau = depth.tau;
+        lead_tau = depth.tau_centre;
+        // The centre fell in front of the matter in its cell: its light is the light
+        // at the matter's face, and the matter is shaded in the cell.
+        if sigma <= 0.0 {{
+            x = origin + depth.cell_mid * dir;
+            sigma = 0.0;
+{gather_x}            lead_tau = 0.0;
+        }}
+    }}
+    if sigma <= 0.0 || tau <= 0.0 {{
+        return empty;
+    }}
+    let sigma_step = tau / length;
+    dom.valid = false;
+{dominant}    let light = light_sample(xl, sigma);
     var rate = 0.0;
     var next_carry = carry;
     if METHOD_SHADOWS && dom.valid {{
         let ratio = surface_ratio(dom, dir, scene.light_dir);
-        rate = in_step_rate(dom.surfaceness, ratio, sigma, carry);
-        if moved && ratio >= 0.0 {{
+        rate = in_step_rate(dom.surfaceness, ratio, sigma_step, carry);
+        let entering = depth.valid && sigma_prev * length <= THICK_STEP_TAU;
+        if entering && ratio >= 0.0 {{
             next_carry = ratio;
         }}
     }}
-    let shares = step_shares(sigma, rate, length);
+    let shares = step_shares(sigma_step, rate, length, min(rate / sigma_step * lead_tau, MAX_LEAD));
     var emitted = vec3f(0.0);
-{emit}    return PointSample(sigma, emitted, length, next_carry);
+{emit}    return PointSample(sigma_t, emitted * (sigma_step / sigma), tau, next_carry);
 }}
-"
+",
+        gather_t = gather("x"),
+        gather_x = gather("x").replace("        ", "            "),
+        gather_l = gather("xl").replace("        ", "            "),
+        gather_t2 = gather("x").replace("        ", "                "),
     )
 }
 
@@ -298,10 +348,6 @@ mod tests {
         (
             "sample_point",
             "march::gather and march::shade_step, unrolled per volume",
-        ),
-        (
-            "dominant",
-            "the dominant-volume choice in march::shade_step",
         ),
         ("l2_source", "l2::source"),
         ("encode_output", "image::Image::to_srgb8 for 8-bit targets"),
