@@ -10,7 +10,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use lumivol_core::compare::{Comparison, compare};
+use lumivol_core::compare::{Comparison, compare, noise_free_rel_rmse};
 use lumivol_core::demo::{MNI_T1_STEP_WINDOW, demo_scene, tf_pairs};
 use lumivol_core::load::load_volume;
 use lumivol_core::path::{PathSettings, render_path};
@@ -69,6 +69,10 @@ struct Row {
     scaled_ss: f64,
     /// Per-channel relRMSE against the method's own truth (multiple for the path tracer).
     channels: [f64; 3],
+    /// relRMSE against the noise-free multiple / single-scattering truths (the truths'
+    /// own Monte Carlo noise taken out with their standard errors).
+    free_ms: f64,
+    free_ss: f64,
 }
 
 impl Row {
@@ -77,9 +81,9 @@ impl Row {
         method: String,
         settings: (f32, f32, u32),
         ms: f64,
-        a: &Comparison,
-        b: &Comparison,
+        (a, b): (&Comparison, &Comparison),
         own: &Comparison,
+        free: (f64, f64),
     ) -> Row {
         Row {
             scene: scene.to_string(),
@@ -95,6 +99,8 @@ impl Row {
             scaled_ms: a.scaled_rel_rmse,
             scaled_ss: b.scaled_rel_rmse,
             channels: own.channel_rel_rmse,
+            free_ms: free.0,
+            free_ss: free.1,
         }
     }
 }
@@ -149,14 +155,38 @@ fn key(scene: &Scene, w: u32, h: u32, spp: u32, depth: u32) -> u64 {
     hs.finish()
 }
 
-/// The path-traced ground truth (cached), and its relative noise.
+/// A path-traced ground truth: its mean, its per-pixel standard error and its relative
+/// noise.
+struct GroundTruth {
+    mean: Image,
+    std_err: Image,
+    noise: f64,
+}
+
+impl GroundTruth {
+    fn new(mean: Image, std_err: Image) -> GroundTruth {
+        let noise = rel_noise(&mean, &std_err);
+        GroundTruth {
+            mean,
+            std_err,
+            noise,
+        }
+    }
+
+    /// relRMSE of `img` against the noise-free truth.
+    fn noise_free(&self, img: &Image) -> Result<f64> {
+        Ok(noise_free_rel_rmse(img, &self.mean, &self.std_err, true)?)
+    }
+}
+
+/// The path-traced ground truth (cached).
 fn ground_truth(
     scene: &Scene,
     name: &str,
     depth: u32,
     args: &StudyArgs,
     spp: u32,
-) -> Result<(Image, f64)> {
+) -> Result<GroundTruth> {
     let (w, h) = size(args);
     let k = key(scene, w, h, spp, depth);
     let dir = args.out.join("cache");
@@ -165,8 +195,7 @@ fn ground_truth(
     let err_path = dir.join(format!("{name}-depth{depth}-{k:016x}-stderr.exr"));
     if mean_path.exists() && err_path.exists() {
         let (m, e) = (Image::load_exr(&mean_path)?, Image::load_exr(&err_path)?);
-        let noise = rel_noise(&m, &e);
-        return Ok((m, noise));
+        return Ok(GroundTruth::new(m, e));
     }
     let bar = ProgressBar::with_draw_target(Some(h as u64), ProgressDrawTarget::stderr());
     bar.set_style(
@@ -193,8 +222,7 @@ fn ground_truth(
     bar.finish_and_clear();
     r.mean.save(&mean_path)?;
     r.std_err.save(&err_path)?;
-    let noise = rel_noise(&r.mean, &r.std_err);
-    Ok((r.mean, noise))
+    Ok(GroundTruth::new(r.mean, r.std_err))
 }
 
 fn rel_noise(mean: &Image, err: &Image) -> f64 {
@@ -249,8 +277,10 @@ pub fn run(args: StudyArgs) -> Result<()> {
         if let Some(a) = args.ambient {
             scene.light.ambient = [a; 3];
         }
-        let (gt_ms, noise_ms) = ground_truth(&scene, &name, 0, &args, gt_spp)?;
-        let (gt_ss, noise_ss) = ground_truth(&scene, &name, 1, &args, gt_spp)?;
+        let truth_ms = ground_truth(&scene, &name, 0, &args, gt_spp)?;
+        let truth_ss = ground_truth(&scene, &name, 1, &args, gt_spp)?;
+        let (gt_ms, noise_ms) = (&truth_ms.mean, truth_ms.noise);
+        let (gt_ss, noise_ss) = (&truth_ss.mean, truth_ss.noise);
         let mut defaults = Vec::new();
         for (m, step, shadow, n) in sweep(args.quick) {
             let mut s = scene.clone();
@@ -261,16 +291,17 @@ pub fn run(args: StudyArgs) -> Result<()> {
             let (mut t, _) = renderer.time_frames(m, w, h, 1, args.frames.max(1))?;
             t.sort_by(f64::total_cmp);
             let img = renderer.render_image(m, w, h)?;
-            let (a, b) = (compare(&img, &gt_ms, true)?, compare(&img, &gt_ss, true)?);
+            let (a, b) = (compare(&img, gt_ms, true)?, compare(&img, gt_ss, true)?);
             let own = if m.truth() == Truth::Multiple { &a } else { &b };
+            let free = (truth_ms.noise_free(&img)?, truth_ss.noise_free(&img)?);
             rows.push(Row::new(
                 &name,
                 m.name().into(),
                 (step, shadow, n),
                 t[t.len() / 2],
-                &a,
-                &b,
+                (&a, &b),
                 own,
+                free,
             ));
             if step == strip_step(args.quick) && n == scene.settings.max_scatter_samples {
                 defaults.push((m, img));
@@ -290,22 +321,23 @@ pub fn run(args: StudyArgs) -> Result<()> {
             );
             let ms = start.elapsed().as_secs_f64() * 1e3;
             let (a, b) = (
-                compare(&r.mean, &gt_ms, true)?,
-                compare(&r.mean, &gt_ss, true)?,
+                compare(&r.mean, gt_ms, true)?,
+                compare(&r.mean, gt_ss, true)?,
             );
+            let free = (truth_ms.noise_free(&r.mean)?, truth_ss.noise_free(&r.mean)?);
             rows.push(Row::new(
                 &name,
                 format!("path-{spp}spp (cpu)"),
                 (0.0, 0.0, 0),
                 ms,
+                (&a, &b),
                 &a,
-                &b,
-                &a,
+                free,
             ));
         }
         strip(
-            &gt_ms,
-            &gt_ss,
+            gt_ms,
+            gt_ss,
             &defaults,
             &args.out.join(format!("strip-{name}.png")),
         )?;
@@ -365,11 +397,11 @@ fn equal_error(rows: &[Row], scene: &str) -> String {
 
 fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
     let mut s = String::from(
-        "scene,method,step_mm,shadow_step_mm,scatter_samples,ms,relrmse_multiple,psnr_multiple_db,relrmse_single,psnr_single_db,scaled_relrmse_multiple,scaled_relrmse_single,relrmse_own_r,relrmse_own_g,relrmse_own_b\n",
+        "scene,method,step_mm,shadow_step_mm,scatter_samples,ms,relrmse_multiple,psnr_multiple_db,relrmse_single,psnr_single_db,scaled_relrmse_multiple,scaled_relrmse_single,relrmse_own_r,relrmse_own_g,relrmse_own_b,relrmse_multiple_noise_free,relrmse_single_noise_free\n",
     );
     for r in rows {
         s += &format!(
-            "{},{},{},{},{},{:.3},{:.5},{:.2},{:.5},{:.2},{:.5},{:.5},{:.5},{:.5},{:.5}\n",
+            "{},{},{},{},{},{:.3},{:.5},{:.2},{:.5},{:.2},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}\n",
             r.scene,
             r.method,
             r.step_mm,
@@ -384,7 +416,9 @@ fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
             r.scaled_ss,
             r.channels[0],
             r.channels[1],
-            r.channels[2]
+            r.channels[2],
+            r.free_ms,
+            r.free_ss
         );
     }
     std::fs::write(path, s).with_context(|| format!("{}", path.display()))

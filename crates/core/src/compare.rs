@@ -89,6 +89,37 @@ pub fn compare(a: &Image, b: &Image, mask_alpha: bool) -> Result<Comparison> {
     })
 }
 
+/// relRMSE of `a` against the noise-free image that the Monte Carlo estimate `b`
+/// stands for, given `b`'s per-pixel standard errors `b_std_err` (same units, linear
+/// rgb): since `E‖a − b‖² = ‖a − b̄‖² + Σσ²` and `E‖b‖² = ‖b̄‖² + Σσ²`, it is
+/// `√(max(‖a − b‖² − Σσ², 0) / (‖b‖² − Σσ²))`. An error below the reference's own noise
+/// reads as 0. With `mask_alpha`, only pixels where either image has alpha > 0 count.
+pub fn noise_free_rel_rmse(
+    a: &Image,
+    b: &Image,
+    b_std_err: &Image,
+    mask_alpha: bool,
+) -> Result<f64> {
+    compare(a, b, mask_alpha)?;
+    compare(b_std_err, b, false)?;
+    let (mut d2, mut b2, mut e2) = (0.0f64, 0.0f64, 0.0f64);
+    for ((pa, pb), pe) in a.pixels.iter().zip(&b.pixels).zip(&b_std_err.pixels) {
+        if mask_alpha && pa[3] <= 0.0 && pb[3] <= 0.0 {
+            continue;
+        }
+        for c in 0..3 {
+            d2 += ((pa[c] - pb[c]) as f64).powi(2);
+            b2 += (pb[c] as f64).powi(2);
+            e2 += (pe[c] as f64).powi(2);
+        }
+    }
+    let signal = b2 - e2;
+    Ok(match signal > 0.0 {
+        true => ((d2 - e2).max(0.0) / signal).sqrt(),
+        false => f64::INFINITY,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,5 +140,32 @@ mod tests {
         // A uniformly brighter image differs only in brightness.
         assert!(c.scaled_rel_rmse < 1e-6);
         assert!((c.channel_rel_rmse[1] - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn noise_free_error_removes_the_references_noise() {
+        // A truth of 1, estimated with errors of exactly ±σ = 0.05 (alternating).
+        let (n, sigma) = (64usize, 0.05f32);
+        let mut truth = Image::new(n as u32, 1);
+        truth.pixels = vec![[1.0, 1.0, 1.0, 1.0]; n];
+        let mut estimate = truth.clone();
+        let mut err = truth.clone();
+        for (i, (p, e)) in estimate.pixels.iter_mut().zip(&mut err.pixels).enumerate() {
+            let s = if i % 2 == 0 { sigma } else { -sigma };
+            *p = [1.0 + s, 1.0 + s, 1.0 + s, 1.0];
+            *e = [sigma, sigma, sigma, 1.0];
+        }
+        // The truth itself: its raw error is the noise, its noise-free error 0.
+        assert!(compare(&truth, &estimate, true).unwrap().rel_rmse > 0.04);
+        assert!(noise_free_rel_rmse(&truth, &estimate, &err, true).unwrap() < 1e-6);
+        // 10 % too bright: the noise-free error is 10 % (the ±σ cancel pairwise).
+        let mut bright = truth.clone();
+        for p in &mut bright.pixels {
+            *p = [1.1, 1.1, 1.1, 1.0];
+        }
+        let e = noise_free_rel_rmse(&bright, &estimate, &err, true).unwrap();
+        assert!((e - 0.1).abs() < 2e-3, "{e}");
+        // Sizes must agree.
+        assert!(noise_free_rel_rmse(&bright, &estimate, &Image::new(1, 1), true).is_err());
     }
 }
