@@ -121,7 +121,7 @@ struct PointSample {
     carry: f32,
 }
 
-// A method's light at a step's front. Twin: lumivol_core::march::LightSample.
+// A method's light at a step's light point. Twin: lumivol_core::march::LightSample.
 struct LightSample {
     transmittance: f32,
     optical_depth: f32,

@@ -1,6 +1,7 @@
 //! The front-to-back ray march shared by every interactive method (Phong, L1, L2, …):
-//! sample placement, the step's front, the in-step light attenuation and compositing.
-//! What a method adds — its light at the step's front and its source terms — lives in
+//! sample placement, each step's optical depth and shading point, the in-step light
+//! attenuation and compositing. What a method adds — its light at a step's light point
+//! and its source terms — lives in
 //! the method's own module ([`crate::phong`], [`crate::l1`], [`crate::l2_paper`],
 //! [`crate::l2`]). Twin of `shaders/common/march.wgsl`.
 //!
@@ -57,7 +58,7 @@ pub const GRAZING_COSINE: f32 = 0.05;
 /// Most rate of light attenuation inside a step, in units of the step's extinction.
 pub const MAX_RATE_RATIO: f32 = 20.0;
 
-/// What a method's light model gives at a step's front.
+/// What a method's light model gives at a step's light point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightSample {
     /// Transmittance to the directional light (1 without shadows).
@@ -82,9 +83,9 @@ impl LightSample {
 /// each part fades inside the step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Source {
-    /// Light from the directional light at the step's front (fades at the in-step rate).
+    /// Light from the directional light at the step's light point (fades at the in-step rate).
     pub light: Vec3,
-    /// Multiply scattered light at the front (fades at `ms_rate` × the in-step rate).
+    /// Multiply scattered light at the light point (fades at `ms_rate` × the in-step rate).
     pub ms: Vec3,
     /// Its rate, relative to the direct light's.
     pub ms_rate: Vec3,
@@ -210,9 +211,11 @@ pub struct StepDepth {
 /// The optical depth of the step `[front, t]` whose end samples have extinctions
 /// `sigmas = (σ_prev, σ)` (per mm), integrated in [`THICK_STEP_CELLS`] cells when they
 /// differ by more than [`THICK_STEP_TAU`] over the step (`None` otherwise, and when
-/// the cells hold no matter). The centre is the median of the step's emission when the
-/// light's optical depth grows `ratio` times as fast as the view's
-/// ([`emission_median`]).
+/// neither the cells nor the end sample hold matter). The centre is the median of the
+/// step's emission when the light's optical depth grows `ratio` times as fast as the
+/// view's ([`emission_median`]), or a face ([`face_between`], `tau_centre` 0): the first
+/// cell at or before the median holding more than [`FACE_CELL_TAU`] behind one of less
+/// than half its extinction, or, when all cells are empty, the end sample's.
 pub fn step_depth(
     scene: &PreparedScene,
     ray: &Ray,
@@ -492,7 +495,7 @@ pub fn emit(vs: &VolumeSample, s: &Source, shares: &StepShares) -> Vec3 {
     vs.material.sigma * (e + s.ambient * shares.ambient)
 }
 
-/// The method's light at world point `x` (a step's front) with extinction `sigma` there.
+/// The method's light at world point `x` (a step's light point) with extinction `sigma` there.
 #[inline]
 pub fn light_sample(scene: &PreparedScene, method: Method, x: Vec3, sigma: f32) -> LightSample {
     match method {
@@ -580,8 +583,7 @@ pub fn surface_ratio(vs: &VolumeSample, dir: Vec3, to_light: Vec3) -> Option<f32
 /// [`surface_ratio`] of the dominant volume's sample (surfaceness `m`; the fallback
 /// where it has none) and `fallback` the ratio of the last surface the ray entered, or
 /// `−d·l` before any (the matter taken to lie towards the light). Never negative: light
-/// that would grow along the step is held constant, so `T_l` never exceeds its value at
-/// the front.
+/// that would grow along the step is held constant.
 #[inline]
 pub fn in_step_rate(surfaceness: f32, ratio: Option<f32>, sigma: f32, fallback: f32) -> f32 {
     let m = surfaceness;

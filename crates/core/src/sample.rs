@@ -45,8 +45,7 @@ pub fn sample_volume(vol: &PreparedVolume, x: Vec3, surface_gradient: f32) -> Op
     Some(vs)
 }
 
-/// Takes `vs`'s gradient and surfaceness at world point `x` (its material stays): how a
-/// thick step is shaded at its front, where the surface is.
+/// Takes `vs`'s gradient and surfaceness at world point `x` (its material stays).
 #[inline]
 pub fn regradient(vol: &PreparedVolume, x: Vec3, surface_gradient: f32, vs: &mut VolumeSample) {
     vs.gradient = gradient_world(vol, vol.to_index(x));
