@@ -1,130 +1,170 @@
-//! Fits L2's multiple-scattering gain (`MS_GAIN`, `MS_GAIN_G` in `lumivol_core::l2`) against the
-//! path tracer on media that are not the study's scenes: a homogeneous ball and a
-//! heterogeneous (noise-modulated) ball, β = 1, over albedo 0.5–0.95 and g ∈ {0, 0.3,
-//! 0.7}, ambient off. L2's extra term `M = L2 − L1` is linear in the gain, so the best
-//! scale per medium is `⟨T − L1, M⟩/⟨M, M⟩` against the all-orders truth `T`; the
-//! pooled value is printed with each medium's error before and after.
+//! Fits L2's three scales (`MS_GAIN`, `MS_GAIN_G`, `MS_INTERREFLECTION` in
+//! `lumivol_core::l2`) against the all-orders path tracer on media that are not the
+//! study's scenes (`lumivol_core::media`), ambient off:
+//! - a homogeneous and a noise-modulated ball (16 optical depths across) and a small ball
+//!   (6 across), β = 1, albedo 0.5–0.95, g ∈ {0, 0.3, 0.7}, and a large, thin,
+//!   noise-modulated ball (128 mm, 7 across), g = 0.3: volume scattering;
+//! - a lumpy opaque blob (β = 0 and β = 0.5), albedo 0.5–0.95: surfaces and their
+//!   interreflection in its folds.
 //!
-//!     cargo run --release -p lumivol-core --example fit_ms [-- SPP]
+//! L2 is linear in the three scales: `L2 = B + (A + A_g·g)·M₁ + K·R₁`, with `B` the
+//! render at zero gains, `M₁` the closure at unit scale and `R₁` the interreflection at
+//! unit scale. Least squares of `T − B` over every medium's pixels and channels gives
+//! the scales; each medium's error with them is printed.
+//!
+//!     cargo run --release -p lumivol-core --features fit --example fit_ms [-- SPP]
 
-use std::sync::Arc;
-
-use glam::{Mat4, Vec3};
+use lumivol_core::Image;
 use lumivol_core::compare::compare;
-use lumivol_core::l2::{MS_GAIN, MS_GAIN_G};
+use lumivol_core::l2::{MsGains, set_gains};
 use lumivol_core::march::{Method, render};
+use lumivol_core::media::{ms_fit_media, ms_medium};
 use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
-use lumivol_core::transfer::{ControlPoint, TransferFunction};
-use lumivol_core::{Image, Scene, SceneVolume, VolumeData, Voxels};
 
-fn medium(heterogeneous: bool, albedo: f32, g: f32) -> Scene {
-    let n = 40u32;
-    let mut v = Vec::new();
-    let c = Vec3::splat(19.5);
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                let p = Vec3::new(i as f32, j as f32, k as f32);
-                let inside = ((16.0 - p.distance(c)) + 0.5).clamp(0.0, 1.0);
-                let noise = if heterogeneous {
-                    0.5 + 0.5 * ((p.x * 0.45).sin() * (p.y * 0.37).cos() * (p.z * 0.29 + 1.0).sin())
-                } else {
-                    1.0
-                };
-                v.push(inside * noise);
-            }
-        }
-    }
-    let data = VolumeData::new("medium", [n; 3], Voxels::F32(v), Mat4::IDENTITY).unwrap();
-    let p = |s, o| ControlPoint {
-        s,
-        color: [albedo; 3],
-        opacity: o,
-        scatter: 1.0,
-    };
-    // Opacity 0.4 per mm at s = 1: σ ≈ 0.51/mm, a ball 16 optical depths across.
-    let tf = TransferFunction::new(vec![p(0.0, 0.0), p(0.05, 0.02), p(1.0, 0.4)], 1.0).unwrap();
-    let mut sv = SceneVolume::new(Arc::new(data), tf);
-    sv.window = [0.0, 1.0];
-    let mut scene = Scene::with_auto_camera(vec![sv]);
-    scene.light.direction = [0.6, 0.3, 0.75];
-    scene.light.ambient = [0.0; 3];
-    scene.settings.hg_g = g;
-    scene
+fn l2_at(prepared: &PreparedScene, gains: MsGains, w: u32, h: u32) -> Image {
+    set_gains(gains);
+    render(prepared, Method::L2, w, h, &|_| {})
 }
 
-fn dot(a: &Image, b: &Image, c: &Image, d: &Image) -> f64 {
-    // Σ (a − b)·(c − d) over rgb.
-    a.pixels
-        .iter()
-        .zip(&b.pixels)
-        .zip(c.pixels.iter().zip(&d.pixels))
-        .map(|((a, b), (c, d))| {
-            (0..3)
-                .map(|i| ((a[i] - b[i]) * (c[i] - d[i])) as f64)
-                .sum::<f64>()
-        })
-        .sum()
+/// `base + Σ kᵢ·(termᵢ)`, pixel by pixel, alpha from `base`.
+fn combine(base: &Image, terms: &[(&Image, f64)]) -> Image {
+    let mut out = base.clone();
+    for (i, px) in out.pixels.iter_mut().enumerate() {
+        for (c, v) in px.iter_mut().take(3).enumerate() {
+            *v += terms
+                .iter()
+                .map(|(t, k)| *k as f32 * (t.pixels[i][c] - base.pixels[i][c]))
+                .sum::<f32>();
+        }
+    }
+    out
+}
+
+struct Case {
+    label: String,
+    g: f32,
+    truth: Image,
+    l1: Image,
+    base: Image,
+    closure: Image,
+    inter: Image,
 }
 
 fn main() {
     let spp: u32 = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
-        .unwrap_or(256);
+        .unwrap_or(128);
     let (w, h) = (40, 40);
-    // Normal equations of T − L1 ≈ (A + B·g)·M₁, M₁ the term at unit scale.
-    let (mut saa, mut sab, mut sbb, mut ra, mut rb) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let zero = MsGains {
+        gain: 0.0,
+        gain_g: 0.0,
+        interreflection: 0.0,
+    };
     let mut cases = Vec::new();
-    for heterogeneous in [false, true] {
-        for albedo in [0.5f32, 0.8, 0.95] {
-            for g in [0.0f32, 0.3, 0.7] {
-                let scene = medium(heterogeneous, albedo, g);
-                let prepared = PreparedScene::new(&scene);
-                let truth =
-                    render_path(&prepared, PathSettings { spp, max_depth: 0 }, w, h, &|_| {}).mean;
-                let l1 = render(&prepared, Method::L1, w, h, &|_| {});
-                let l2 = render(&prepared, Method::L2, w, h, &|_| {});
-                let (n, d) = (dot(&truth, &l1, &l2, &l1), dot(&l2, &l1, &l2, &l1));
-                let unit = (MS_GAIN + MS_GAIN_G * g) as f64;
-                let (n1, d1, gg) = (n / unit, d / (unit * unit), g as f64);
-                saa += d1;
-                sab += gg * d1;
-                sbb += gg * gg * d1;
-                ra += n1;
-                rb += gg * n1;
-                println!(
-                    "{} a={albedo} g={g}: best scale of the compiled gain {:.3}; L1 {:.1} %, L2 {:.1} % from all orders",
-                    if heterogeneous {
-                        "heterogeneous"
-                    } else {
-                        "homogeneous"
-                    },
-                    n / d,
-                    100.0 * compare(&l1, &truth, true).unwrap().rel_rmse,
-                    100.0 * compare(&l2, &truth, true).unwrap().rel_rmse,
-                );
-                cases.push((g, truth, l1, l2));
+    // Normal equations for (A, A_g, K).
+    let mut ata = [[0f64; 3]; 3];
+    let mut atb = [0f64; 3];
+    for (shape, albedo, g, beta) in ms_fit_media() {
+        let scene = ms_medium(shape, albedo, g, beta);
+        let prepared = PreparedScene::new(&scene);
+        let truth = render_path(&prepared, PathSettings { spp, max_depth: 0 }, w, h, &|_| {}).mean;
+        let l1 = render(&prepared, Method::L1, w, h, &|_| {});
+        let base = l2_at(&prepared, zero, w, h);
+        let closure = l2_at(&prepared, MsGains { gain: 1.0, ..zero }, w, h);
+        let inter = l2_at(
+            &prepared,
+            MsGains {
+                interreflection: 1.0,
+                ..zero
+            },
+            w,
+            h,
+        );
+        for i in 0..truth.pixels.len() {
+            for c in 0..3 {
+                let m = (closure.pixels[i][c] - base.pixels[i][c]) as f64;
+                let u = [
+                    m,
+                    g as f64 * m,
+                    (inter.pixels[i][c] - base.pixels[i][c]) as f64,
+                ];
+                let r = (truth.pixels[i][c] - base.pixels[i][c]) as f64;
+                for a in 0..3 {
+                    for b in 0..3 {
+                        ata[a][b] += u[a] * u[b];
+                    }
+                    atb[a] += u[a] * r;
+                }
             }
         }
+        let name = shape.name();
+        let label = format!("{name} a={albedo} g={g} β={beta}");
+        cases.push(Case {
+            label,
+            g,
+            truth,
+            l1,
+            base,
+            closure,
+            inter,
+        });
     }
-    let det = saa * sbb - sab * sab;
-    let (a, b) = ((ra * sbb - rb * sab) / det, (saa * rb - sab * ra) / det);
-    println!("fitted: MS_GAIN = {a:.3}, MS_GAIN_G = {b:.3} (compiled: {MS_GAIN}, {MS_GAIN_G})");
-    for (g, truth, l1, l2) in &cases {
-        let k = (a + b * *g as f64) / (MS_GAIN + MS_GAIN_G * g) as f64;
-        // L1 + k·(L2 − L1): the errors the pooled scale would give.
-        let mut fit = l1.clone();
-        for (f, (a, b)) in fit.pixels.iter_mut().zip(l1.pixels.iter().zip(&l2.pixels)) {
-            for i in 0..3 {
-                f[i] = a[i] + k as f32 * (b[i] - a[i]);
-            }
-        }
-        print!(
-            "{:.1} % ",
-            100.0 * compare(&fit, truth, true).unwrap().rel_rmse
+    let k = solve3(ata, atb);
+    set_gains(MsGains::FITTED);
+    println!(
+        "fitted: MS_GAIN = {:.3}, MS_GAIN_G = {:.3}, MS_INTERREFLECTION = {:.3} (compiled: {:?})",
+        k[0],
+        k[1],
+        k[2],
+        MsGains::FITTED
+    );
+    for c in &cases {
+        let fit = combine(
+            &c.base,
+            &[(&c.closure, k[0] + k[1] * c.g as f64), (&c.inter, k[2])],
+        );
+        let f = MsGains::FITTED;
+        let scale = (f.gain + f.gain_g * c.g) as f64;
+        let compiled = combine(
+            &c.base,
+            &[(&c.closure, scale), (&c.inter, f.interreflection as f64)],
+        );
+        let err = |img: &Image| 100.0 * compare(img, &c.truth, true).unwrap().rel_rmse;
+        let sum = |img: &Image| {
+            img.pixels
+                .iter()
+                .map(|p| (p[0] + p[1] + p[2]) as f64)
+                .sum::<f64>()
+        };
+        println!(
+            "{}: from all orders, L1 {:.1} %, L2 {:.1} % with the fitted scales, {:.1} % with the compiled ones (summed radiance {:.3} of the truth's)",
+            c.label,
+            err(&c.l1),
+            err(&fit),
+            err(&compiled),
+            sum(&compiled) / sum(&c.truth)
         );
     }
-    println!("(L2 from all orders, each medium, with the fitted constants)");
+}
+
+/// Solves the 3×3 system `a·x = b` (Cramer's rule; the normal equations are well posed
+/// because every term is present in some medium).
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(a);
+    let mut x = [0.0; 3];
+    for (i, xi) in x.iter_mut().enumerate() {
+        let mut m = a;
+        for r in 0..3 {
+            m[r][i] = b[r];
+        }
+        *xi = det(m) / d;
+    }
+    x
 }

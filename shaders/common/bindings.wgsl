@@ -126,6 +126,7 @@ struct LightSample {
     transmittance: f32,
     optical_depth: f32,
     occlusion: f32,
+    surround_albedo: vec3f,
 }
 
 // One volume's source per unit extinction. Twin: lumivol_core::march::Source.

@@ -35,36 +35,52 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
 
 fn shadowed_light(x: vec3f, sigma: f32, tau_stop: f32) -> LightSample {
     let tau = shadow_depth(x, scene.light_dir, sigma, tau_stop);
-    return LightSample(transmittance(tau), tau, ambient_occlusion(x));
+    return LightSample(transmittance(tau), tau, ambient_occlusion(x), vec3f(0.0));
 }
 
 fn transmittance(tau: f32) -> f32 {
     return select(exp(-tau), 0.0, tau >= TAU_OPAQUE);
 }
 
-// A loop that breaks, not segments written out: llvmpipe runs an `if` whose lanes are
-// all false anyway, while the loop ends once every lane's ray is opaque.
-fn occlusion_depth(x: vec3f, dir: vec3f) -> f32 {
-    var s = 0.0;
-    var tau = 0.0;
-    for (var i = 0u; i < AO_SEGMENT_COUNT; i++) {
-        let len = AO_SEGMENTS[i];
-        tau += extinction_at(x + (s + 0.5 * len) * dir) * len;
-        if tau >= TAU_OPAQUE {
-            break;
-        }
-        s += len;
-    }
-    return tau;
-}
-
 fn ambient_occlusion(x: vec3f) -> f32 {
     if all(scene.ambient == vec3f(0.0)) {
         return 1.0;
     }
+    return surroundings(x).openness;
+}
+
+// Twin: lumivol_core::shadow::Surroundings.
+struct Surroundings {
+    openness: f32,
+    albedo: vec3f,
+}
+
+// Loops that break, not segments written out: llvmpipe runs an `if` whose lanes are
+// all false anyway, while the loop ends once every lane's ray is opaque.
+fn surroundings(x: vec3f) -> Surroundings {
     var open = 0.0;
+    var met = 0.0;
+    var albedo = vec3f(0.0);
     for (var i = 0u; i < AO_DIRECTION_COUNT; i++) {
-        open += transmittance(occlusion_depth(x, AO_DIRECTIONS[i]));
+        let d = AO_DIRECTIONS[i];
+        var s = 0.0;
+        var tau = 0.0;
+        for (var j = 0u; j < AO_SEGMENT_COUNT; j++) {
+            let len = AO_SEGMENTS[j];
+            let m = scattering_at(x + (s + 0.5 * len) * d);
+            if m.a > 0.0 {
+                // The chance that the first collision falls in this segment.
+                let first = exp(-tau) * (1.0 - exp(-m.a * len));
+                met += first;
+                albedo += m.rgb * (first / m.a);
+            }
+            tau += m.a * len;
+            if tau >= TAU_OPAQUE {
+                break;
+            }
+            s += len;
+        }
+        open += transmittance(tau);
     }
-    return open / f32(AO_DIRECTION_COUNT);
+    return Surroundings(open / f32(AO_DIRECTION_COUNT), select(vec3f(0.0), albedo / met, met > 0.0));
 }

@@ -8,7 +8,7 @@
 // Each function is the twin of the same-named function in lumivol_core (without the
 // `_SLOT` suffix): prepared::{to_index, sample_s}, transfer::classify,
 // majorant::MajorantGrid::lookup, gradient::{gradient_index, gradient_world},
-// traversal::{ray_box, empty_distance, volume_extinction} and
+// traversal::{ray_box, empty_distance, volume_extinction, volume_scattering} and
 // sample::{sample_volume, regradient}.
 
 // Trilinear, clamped to the edge; texel centres at integer index coordinates.
@@ -75,6 +75,16 @@ fn volume_extinction_SLOT(x: vec3f) -> f32 {
         return 0.0;
     }
     return classify_SLOT(sample_s_SLOT(p)).sigma;
+}
+
+// (extinction × albedo, extinction), per mm.
+fn volume_scattering_SLOT(x: vec3f) -> vec4f {
+    let p = to_index_SLOT(x);
+    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 {
+        return vec4f(0.0);
+    }
+    let m = classify_SLOT(sample_s_SLOT(p));
+    return vec4f(m.albedo * m.sigma, m.sigma);
 }
 
 fn sample_volume_SLOT(x: vec3f) -> VolumeSample {

@@ -217,13 +217,19 @@ pub fn radiance_bound(scene: &Scene) -> f32 {
     let brdf_max = (1.0 - s.specular) / PI + s.specular * (s.shininess + 8.0) / (8.0 * PI);
     let e = scene.light.irradiance.iter().copied().fold(0.0, f32::max);
     let amb = scene.light.ambient.iter().copied().fold(0.0, f32::max);
-    // L2's multiple-scattering gain at its largest over the albedo (docs/method.md):
-    // `E·G/(4π)` from the light and `L_amb·G/2` from the environment on top of single
-    // scattering; l2-paper's scatter estimate adds at most one more phase peak.
-    let g_ms = (0..=100)
-        .map(|i| lumivol_core::l2::ms_closure(i as f32 / 100.0, s.hg_g).0)
+    // L2's multiple-scattering gain at its largest over the albedo and the series ratio
+    // (docs/method.md): `E·G/(4π)` from the light and `L_amb·G/2` from the environment
+    // on top of single scattering, and the interreflection series on the surface
+    // reflection, at most `E·f_max·K·q/(1 − q)` with `q` capped; l2-paper's scatter
+    // estimate adds at most one more phase peak.
+    let grid = (0..=50).flat_map(|i| (0..=50).map(move |j| (i as f32 / 50.0, j as f32 / 50.0)));
+    let g_ms = grid
+        .map(|(a, q)| lumivol_core::l2::ms_closure(a, q, s.hg_g).0)
         .fold(0.0, f32::max);
-    (e * (hg_max.max(brdf_max) + hg_max + g_ms / (4.0 * PI)) + amb * (1.0 + g_ms / 2.0)) * 1.0001
+    let inter = lumivol_core::l2::interreflection(1.0);
+    (e * (hg_max.max(brdf_max) + hg_max + g_ms / (4.0 * PI) + brdf_max * inter)
+        + amb * (1.0 + g_ms / 2.0))
+        * 1.0001
         + 1e-6
 }
 

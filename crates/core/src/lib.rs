@@ -24,6 +24,7 @@ pub mod load;
 pub mod majorant;
 pub mod march;
 pub mod math;
+pub mod media;
 pub mod method;
 pub mod nifti_io;
 pub mod path;

@@ -66,8 +66,13 @@ pub struct LightSample {
     /// Optical depth to the light (0 without shadows; at least the stop value where the
     /// shadow ray stopped early).
     pub optical_depth: f32,
-    /// Fraction of the uniform environment that arrives (1 for an unshadowed ambient).
+    /// Fraction of the uniform environment that arrives (1 for an unshadowed ambient);
+    /// for L2, the surroundings' openness (`shadow::Surroundings`) even with the ambient
+    /// off.
     pub occlusion: f32,
+    /// Albedo of the matter around the point (`shadow::Surroundings`; L2 only, 0 for the
+    /// other methods).
+    pub surround_albedo: Vec3,
 }
 
 impl LightSample {
@@ -76,6 +81,7 @@ impl LightSample {
         transmittance: 1.0,
         optical_depth: 0.0,
         occlusion: 1.0,
+        surround_albedo: Vec3::ZERO,
     };
 }
 

@@ -10,7 +10,7 @@ use glam::Vec3;
 use crate::camera::Ray;
 use crate::march::LightSample;
 use crate::prepared::PreparedScene;
-use crate::traversal::{empty_skip, extinction_at, last_exit};
+use crate::traversal::{empty_skip, extinction_at, last_exit, scattering_at};
 
 /// Optical depth of the first shadow sub-step in matter of the starting point's
 /// extinction: the ray starts with steps of `SHADOW_START_TAU/σ` that double until they
@@ -33,8 +33,8 @@ pub const AO_DIRECTIONS: [[f32; 3]; 6] = [
 ];
 
 /// Lengths (world mm) of the ambient-occlusion ray's segments: each twice the last, so
-/// a ray reaches 15 mm with 4 samples. Fixed in mm, so no step setting changes them.
-pub const AO_SEGMENTS: [f32; 4] = [1.0, 2.0, 4.0, 8.0];
+/// a ray reaches 63 mm with 6 samples. Fixed in mm, so no step setting changes them.
+pub const AO_SEGMENTS: [f32; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
 /// Optical depth from world point `x` along unit `dir` to the last box exit (or until it
 /// passes `tau_stop`, when the value returned is the first that did). `sigma_start` is
@@ -87,6 +87,7 @@ pub fn shadowed_light(scene: &PreparedScene, x: Vec3, sigma: f32, tau_stop: f32)
         transmittance: transmittance(tau),
         optical_depth: tau,
         occlusion: ambient_occlusion(scene, x),
+        surround_albedo: Vec3::ZERO,
     }
 }
 
@@ -96,33 +97,56 @@ pub fn transmittance(tau: f32) -> f32 {
     if tau >= TAU_OPAQUE { 0.0 } else { (-tau).exp() }
 }
 
-/// The fraction of the uniform environment that reaches world point `x` (0..1): the mean
-/// over [`AO_DIRECTIONS`] of the transmittance along [`AO_SEGMENTS`] (midpoint samples of
-/// the summed extinction), the rest of the way taken as clear. 1 when the ambient is off,
-/// which then costs nothing.
+/// The fraction of the uniform environment that reaches world point `x` (0..1), as
+/// [`surroundings`] estimates it; 1 when the ambient is off, which then costs nothing.
 pub fn ambient_occlusion(scene: &PreparedScene, x: Vec3) -> f32 {
     if scene.ambient == Vec3::ZERO {
         return 1.0;
     }
-    let mut open = 0.0;
-    for d in AO_DIRECTIONS {
-        open += transmittance(occlusion_depth(scene, x, Vec3::from(d)));
-    }
-    open / AO_DIRECTIONS.len() as f32
+    surroundings(scene, x).openness
 }
 
-/// Optical depth along one ambient-occlusion ray (see [`ambient_occlusion`]).
-#[inline]
-pub fn occlusion_depth(scene: &PreparedScene, x: Vec3, dir: Vec3) -> f32 {
-    let (mut s, mut tau) = (0.0f32, 0.0f32);
-    for len in AO_SEGMENTS {
-        tau += extinction_at(scene, x + (s + 0.5 * len) * dir) * len;
-        if tau >= TAU_OPAQUE {
-            break;
+/// What light scattered at a world point meets around it (see [`surroundings`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surroundings {
+    /// How open the surroundings are (0..1): the mean transmittance over
+    /// [`AO_DIRECTIONS`], the rest of the way past [`AO_SEGMENTS`] taken as clear. `1 −
+    /// openness` is the chance that light scattered isotropically there meets matter
+    /// again within 63 mm.
+    pub openness: f32,
+    /// The albedo of the matter that light meets first, averaged over the directions and
+    /// segments with the chance of meeting it there; 0 where it meets none.
+    pub albedo: Vec3,
+}
+
+/// Marches [`AO_DIRECTIONS`] from world point `x` with midpoint samples of the summed
+/// extinction and albedo over [`AO_SEGMENTS`], each ray stopping once its optical depth
+/// passes [`TAU_OPAQUE`].
+pub fn surroundings(scene: &PreparedScene, x: Vec3) -> Surroundings {
+    let (mut open, mut met, mut albedo) = (0.0, 0.0, Vec3::ZERO);
+    for d in AO_DIRECTIONS {
+        let d = Vec3::from(d);
+        let (mut s, mut tau) = (0.0f32, 0.0f32);
+        for len in AO_SEGMENTS {
+            let (scattering, sigma) = scattering_at(scene, x + (s + 0.5 * len) * d);
+            if sigma > 0.0 {
+                // The chance that the first collision falls in this segment.
+                let first = (-tau).exp() * (1.0 - (-sigma * len).exp());
+                met += first;
+                albedo += scattering * (first / sigma);
+            }
+            tau += sigma * len;
+            if tau >= TAU_OPAQUE {
+                break;
+            }
+            s += len;
         }
-        s += len;
+        open += transmittance(tau);
     }
-    tau
+    Surroundings {
+        openness: open / AO_DIRECTIONS.len() as f32,
+        albedo: if met > 0.0 { albedo / met } else { Vec3::ZERO },
+    }
 }
 
 #[cfg(test)]

@@ -74,6 +74,27 @@ pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
     classify(&vol.lut, vol.sample_s(p), vol.density).sigma
 }
 
+/// One volume's scattering coefficient (extinction × albedo, per mm, rgb) and extinction
+/// (per mm) at world point `x` (0 outside its box).
+#[inline]
+pub fn volume_scattering(vol: &PreparedVolume, x: Vec3) -> (Vec3, f32) {
+    let p = vol.to_index(x);
+    if !inside_box(vol.data.dims, p) || majorant_lookup(vol, p) == 0.0 {
+        return (Vec3::ZERO, 0.0);
+    }
+    let m = classify(&vol.lut, vol.sample_s(p), vol.density);
+    (Vec3::from(m.albedo) * m.sigma, m.sigma)
+}
+
+/// Summed scattering coefficient and extinction of all volumes at world point `x`.
+#[inline]
+pub fn scattering_at(scene: &PreparedScene, x: Vec3) -> (Vec3, f32) {
+    scene.volumes.iter().fold((Vec3::ZERO, 0.0), |(a, s), v| {
+        let (va, vs) = volume_scattering(v, x);
+        (a + va, s + vs)
+    })
+}
+
 /// Total extinction of all volumes at world point `x`, per mm: extinctions add.
 #[inline]
 pub fn extinction_at(scene: &PreparedScene, x: Vec3) -> f32 {

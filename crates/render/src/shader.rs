@@ -105,6 +105,8 @@ pub fn constants(method: Method) -> String {
     s += &f("TAU_OPAQUE", shadow::TAU_OPAQUE);
     s += &f("MS_GAIN", l2::MS_GAIN);
     s += &f("MS_GAIN_G", l2::MS_GAIN_G);
+    s += &f("MS_INTERREFLECTION", l2::MS_INTERREFLECTION);
+    s += &f("MS_SERIES_CAP", l2::MS_SERIES_CAP);
     s += &f("MS_KAPPA", l2::MS_KAPPA);
     s += &f("MS_KAPPA_MIN", l2::MS_KAPPA_MIN);
     s += &f("MS_TAU_STOP", l2::MS_TAU_STOP);
@@ -141,6 +143,7 @@ fn loops(volumes: usize) -> String {
          fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {{\n    var r = vec2f(BIG, -BIG);\n    var i: vec2f;\n{}    return r;\n}}\n\n\
          fn last_exit(origin: vec3f, dir: vec3f) -> f32 {{\n    var t = 0.0;\n    var i: vec2f;\n{}    return t;\n}}\n\n\
          fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n\
+         fn scattering_at(x: vec3f) -> vec4f {{\n    var m = vec4f(0.0);\n{}    return m;\n}}\n\n\
          fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n\n{}",
         each(&|k| format!(
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ r = vec2f(min(r.x, i.x), max(r.y, i.y)); }}\n"
@@ -149,6 +152,7 @@ fn loops(volumes: usize) -> String {
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ t = max(t, i.y); }}\n"
         )),
         each(&|k| format!("    sigma += volume_extinction_{k}(x);\n")),
+        each(&|k| format!("    m += volume_scattering_{k}(x);\n")),
         each(&|k| format!(
             "    skip = min(skip, empty_distance_{k}(x, dir));\n    if skip == 0.0 {{ return 0.0; }}\n"
         )),
