@@ -13,7 +13,7 @@
 #import output
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
-    let tau = shadow_depth(x, scene.light_dir, sigma, MS_TAU_STOP);
+    let tau = shadow_depth(x, scene.light_dir, sigma, ms_tau_stop());
     let around = surroundings(x);
     return LightSample(transmittance(tau), tau, around.openness, around.albedo);
 }
@@ -29,6 +29,11 @@ fn ms_closure(albedo: f32, series: f32, g_in: f32) -> vec2f {
     let h = 3.0 / (1.0 + 2.0 * sqrt(1.0 - reduced));
     let scale = max(MS_GAIN + MS_GAIN_G * g, 0.0);
     return vec2f(scale * (h * h - 1.0) * (1.0 + kappa) / 2.0, kappa);
+}
+
+// Twin: lumivol_core::l2::ms_tau_stop, for the scene's largest albedo.
+fn ms_tau_stop() -> f32 {
+    return TAU_OPAQUE / ms_closure(scene.max_albedo, 0.0, scene.hg_g).y;
 }
 
 fn interreflection(series: vec3f) -> vec3f {

@@ -36,7 +36,8 @@ struct Scene {
     // Primary samples one dispatch takes per ray before it stores the ray's state for
     // the next (0xffffffff: no limit). See lumivol_render::passes.
     samples_per_pass: u32,
-    _pad0: u32,
+    // The largest albedo any visible volume's TF gives (where L2's shadow ray stops).
+    max_albedo: f32,
     _pad1: u32,
     _pad2: u32,
     // xyz: offset in units of the scatter radius; w: distance falloff.

@@ -28,7 +28,7 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
             break;
         }
         s = next;
-        h = min(2.0 * h, ds);
+        h = min(2.0 * h, select(ds, DIFFUSE_STEP_FACTOR * ds, tau >= TAU_OPAQUE));
     }
     return tau;
 }

@@ -46,8 +46,18 @@ pub const MS_KAPPA: f32 = 1.0;
 /// Smallest `κ`: light in a nearly lossless medium still fades with depth.
 pub const MS_KAPPA_MIN: f32 = 0.15;
 
-/// The shadow ray runs until multiply scattered light is negligible too.
+/// The furthest the shadow ray runs: until multiply scattered light is negligible too,
+/// in the most lossless matter (see [`ms_tau_stop`]).
 pub const MS_TAU_STOP: f32 = TAU_OPAQUE / MS_KAPPA_MIN;
+
+/// Where the shadow ray can stop in a scene whose largest albedo is `max_albedo`: past
+/// `TAU_OPAQUE/κ` for the smallest `κ` its matter can have, the multiply scattered light
+/// has fallen below 10⁻³ in every channel (`κ` falls as the albedo rises). At most
+/// [`MS_TAU_STOP`]; 6.9/0.50 = 14 at albedo 0.9 and g = 0.2, for example.
+#[inline]
+pub fn ms_tau_stop(max_albedo: f32, g: f32) -> f32 {
+    TAU_OPAQUE / ms_closure(max_albedo, 0.0, g).1
+}
 
 /// The fitted scales of L2's two series, as one value, so the `fit_ms` example (built
 /// with the `fit` feature) can set them while it fits them.
@@ -92,11 +102,12 @@ pub fn set_gains(g: MsGains) {
     *GAINS.write().expect("gains lock") = g;
 }
 
-/// The shadow ray to [`MS_TAU_STOP`], and the surroundings at `x` (which the series
+/// The shadow ray to [`ms_tau_stop`], and the surroundings at `x` (which the series
 /// need even with the ambient off).
 #[inline]
 pub fn light_sample(scene: &PreparedScene, x: Vec3, sigma: f32) -> LightSample {
-    let tau = shadow_depth(scene, x, scene.light_dir, sigma, MS_TAU_STOP);
+    let stop = ms_tau_stop(scene.max_albedo, scene.settings.hg_g);
+    let tau = shadow_depth(scene, x, scene.light_dir, sigma, stop);
     let around = surroundings(scene, x);
     LightSample {
         transmittance: transmittance(tau),
@@ -176,6 +187,19 @@ pub fn source(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shadow_ray_stops_where_every_albedo_up_to_the_largest_has_faded() {
+        assert!((ms_tau_stop(1.0, 0.2) - MS_TAU_STOP).abs() < 1e-3);
+        for g in [-0.5, 0.0, 0.2, 0.7] {
+            let stop = ms_tau_stop(0.9, g);
+            assert!(stop < MS_TAU_STOP);
+            for a in [0.0, 0.5, 0.8, 0.9] {
+                let kappa = ms_closure(a, 0.0, g).1;
+                assert!((-kappa * stop).exp() <= 1.001e-3, "a {a} g {g}");
+            }
+        }
+    }
 
     #[test]
     fn closure_is_bounded_and_vanishes_without_albedo() {

@@ -46,6 +46,8 @@ pub struct PreparedScene<'a> {
     pub ambient: Vec3,
     /// Quality settings.
     pub settings: RenderSettings,
+    /// [`Scene::max_albedo`]: how far multiply scattered light can reach (L2).
+    pub max_albedo: f32,
 }
 
 impl<'a> PreparedScene<'a> {
@@ -87,6 +89,7 @@ impl<'a> PreparedScene<'a> {
             irradiance: Vec3::from(scene.light.irradiance),
             ambient: Vec3::from(scene.light.ambient),
             settings: scene.settings,
+            max_albedo: scene.max_albedo(),
         }
     }
 }

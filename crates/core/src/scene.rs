@@ -194,6 +194,18 @@ impl Scene {
         }
     }
 
+    /// The largest single-scattering albedo (any channel, 0..1) that a visible volume's
+    /// transfer function can give: the largest of its control points' colours, since
+    /// the baked table interpolates between them. 0 without visible volumes.
+    pub fn max_albedo(&self) -> f32 {
+        self.volumes
+            .iter()
+            .filter(|v| v.visible)
+            .flat_map(|v| v.transfer_function.points.iter().flat_map(|p| p.color))
+            .fold(0.0f32, f32::max)
+            .clamp(0.0, 1.0)
+    }
+
     /// The world-space bounds (mm) of all visible volumes, or `None` when there are none.
     pub fn world_bounds(&self) -> Option<(Vec3, Vec3)> {
         self.volumes

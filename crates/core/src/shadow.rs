@@ -20,6 +20,10 @@ pub const SHADOW_START_TAU: f32 = 0.25;
 /// Optical depth beyond which a transmittance counts as zero: `−ln(10⁻³)`.
 pub const TAU_OPAQUE: f32 = 6.9;
 
+/// How many shadow steps one step of the shadow ray may span once its optical depth has
+/// passed [`TAU_OPAQUE`] (only L2's ray goes on, for its diffuse light).
+pub const DIFFUSE_STEP_FACTOR: f32 = 4.0;
+
 /// Directions of the ambient-occlusion estimate: three antipodal pairs of a rotated
 /// orthonormal frame, so a half-space always hides exactly half of them and no pair lies
 /// along a volume's axes.
@@ -72,7 +76,14 @@ pub fn shadow_depth(
             break;
         }
         s = next;
-        h = (2.0 * h).min(ds);
+        // Past TAU_OPAQUE only L2's diffuse light is left, which fades at κ < 1 times the
+        // rate: steps may grow to DIFFUSE_STEP_FACTOR shadow steps.
+        let most = if tau >= TAU_OPAQUE {
+            DIFFUSE_STEP_FACTOR * ds
+        } else {
+            ds
+        };
+        h = (2.0 * h).min(most);
     }
     tau
 }

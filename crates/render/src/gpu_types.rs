@@ -39,7 +39,9 @@ pub struct SceneUniform {
     pub empty_space_skipping: u32,
     /// Primary samples per ray and dispatch (`u32::MAX`: no limit); see [`crate::passes`].
     pub samples_per_pass: u32,
-    pub _pad: [u32; 3],
+    /// [`Scene::max_albedo`]: where L2's shadow ray stops (`l2::ms_tau_stop`).
+    pub max_albedo: f32,
+    pub _pad: [u32; 2],
     /// Offset (units of the scatter radius) and falloff of each pattern point.
     pub pattern: [[f32; 4]; 15],
 }
@@ -106,7 +108,8 @@ impl SceneUniform {
             shininess: s.shininess,
             empty_space_skipping: s.empty_space_skipping as u32,
             samples_per_pass: u32::MAX,
-            _pad: [0; 3],
+            max_albedo: scene.max_albedo(),
+            _pad: [0; 2],
             pattern,
         }
     }
@@ -198,7 +201,7 @@ mod tests {
                 height, cam_up, volume_count, light_dir, step_mm, irradiance, shadow_step_mm,
                 ambient, hg_g, seed, early_termination, max_scatter_samples,
                 scatter_radius_mm, surface_gradient, specular, shininess,
-                empty_space_skipping, samples_per_pass, pattern),
+                empty_space_skipping, samples_per_pass, max_albedo, pattern),
         );
         assert_layout(
             "Volume",

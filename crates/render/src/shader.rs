@@ -103,13 +103,13 @@ pub fn constants(method: Method) -> String {
     s += &f("MAX_RATE_RATIO", march::MAX_RATE_RATIO);
     s += &f("SHADOW_START_TAU", shadow::SHADOW_START_TAU);
     s += &f("TAU_OPAQUE", shadow::TAU_OPAQUE);
+    s += &f("DIFFUSE_STEP_FACTOR", shadow::DIFFUSE_STEP_FACTOR);
     s += &f("MS_GAIN", l2::MS_GAIN);
     s += &f("MS_GAIN_G", l2::MS_GAIN_G);
     s += &f("MS_INTERREFLECTION", l2::MS_INTERREFLECTION);
     s += &f("MS_SERIES_CAP", l2::MS_SERIES_CAP);
     s += &f("MS_KAPPA", l2::MS_KAPPA);
     s += &f("MS_KAPPA_MIN", l2::MS_KAPPA_MIN);
-    s += &f("MS_TAU_STOP", l2::MS_TAU_STOP);
     s += &format!("const METHOD_SHADOWS: bool = {};\n", method.shadows());
     let dirs: Vec<String> = shadow::AO_DIRECTIONS
         .iter()
