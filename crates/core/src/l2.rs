@@ -196,7 +196,7 @@ mod tests {
             assert!(stop < MS_TAU_STOP);
             for a in [0.0, 0.5, 0.8, 0.9] {
                 let kappa = ms_closure(a, 0.0, g).1;
-                assert!((-kappa * stop).exp() <= 1.001e-3, "a {a} g {g}");
+                assert!(kappa * stop >= TAU_OPAQUE * 0.9999, "a {a} g {g}");
             }
         }
     }
