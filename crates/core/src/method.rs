@@ -85,7 +85,8 @@ methods! {
         name: "l2-paper", label: "L2 (paper)", kernel: "l2_paper", truth: Multiple,
         shadows: true, scatter_samples: true,
     },
-    /// L1 plus a multiple-scattering closure from the shadow ray's own optical depth.
+    /// L1 plus all higher orders of scattering, from the shadow ray's optical depth and
+    /// the surroundings that the occlusion rays see.
     L2 {
         name: "l2", label: "L2 multiple scattering", kernel: "l2", truth: Multiple,
         shadows: true, scatter_samples: false,
