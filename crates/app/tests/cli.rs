@@ -1,6 +1,5 @@
 //! The command-line contracts: forms, output fields and exit codes.
 
-use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn lumivol(args: &[&str]) -> Output {
@@ -10,11 +9,11 @@ fn lumivol(args: &[&str]) -> Output {
         .unwrap()
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lumivol-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+#[path = "../../../tests/support/scratch.rs"]
+mod scratch;
+
+fn temp(name: &str) -> scratch::Scratch {
+    scratch::Scratch::new(&format!("cli-{name}"))
 }
 
 fn stdout_json(o: &Output) -> Vec<serde_json::Value> {

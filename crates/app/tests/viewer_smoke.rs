@@ -3,6 +3,9 @@
 //! returns.
 
 use std::process::Command;
+
+#[path = "../../../tests/support/scratch.rs"]
+mod scratch;
 use std::time::{Duration, Instant};
 
 #[test]
@@ -11,8 +14,7 @@ fn viewer_renders_frames_and_saves_a_screenshot() {
         eprintln!("skipped: no DISPLAY (run under Xvfb, as .ci/run does)");
         return;
     }
-    let dir = std::env::temp_dir().join(format!("lumivol-view-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch::Scratch::new("view");
     let shot = dir.join("shot.png");
     let mut child = Command::new(env!("CARGO_BIN_EXE_lumivol"))
         .args([

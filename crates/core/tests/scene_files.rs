@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use lumivol_core::scene_file::load_scene;
 
-fn setup() -> std::path::PathBuf {
+fn setup() -> Scratch {
     let dir = temp_dir("scenes");
     std::fs::create_dir_all(dir.join("vols")).unwrap();
     let h = Header::new([8, 8, 8], 2, 8);

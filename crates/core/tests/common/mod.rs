@@ -90,14 +90,13 @@ impl Header {
     }
 }
 
-/// A fresh temporary directory, unique per call (tests run in parallel threads).
-pub fn temp_dir(name: &str) -> PathBuf {
-    static COUNTER: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("lumivol-test-{name}-{}-{n}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+#[path = "../../../../tests/support/scratch.rs"]
+mod scratch;
+pub use scratch::Scratch;
+
+/// A fresh temporary directory, unique per call, removed when dropped.
+pub fn temp_dir(name: &str) -> Scratch {
+    Scratch::new(&format!("test-{name}"))
 }
 
 /// Writes header + voxel bytes, gzip-compressed when the name ends in `.gz`.
