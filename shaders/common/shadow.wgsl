@@ -65,14 +65,18 @@ fn surroundings(x: vec3f) -> Surroundings {
         let d = AO_DIRECTIONS[i];
         var s = 0.0;
         var tau = 0.0;
+        // The transmittance before the segment, as a product: one exp per segment.
+        var through = 1.0;
         for (var j = 0u; j < AO_SEGMENT_COUNT; j++) {
             let len = AO_SEGMENTS[j];
             let m = scattering_at(x + (s + 0.5 * len) * d);
             if m.a > 0.0 {
                 // The chance that the first collision falls in this segment.
-                let first = exp(-tau) * (1.0 - exp(-m.a * len));
+                let across = exp(-m.a * len);
+                let first = through * (1.0 - across);
                 met += first;
                 albedo += m.rgb * (first / m.a);
+                through *= across;
             }
             tau += m.a * len;
             if tau >= TAU_OPAQUE {

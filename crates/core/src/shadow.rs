@@ -137,14 +137,18 @@ pub fn surroundings(scene: &PreparedScene, x: Vec3) -> Surroundings {
     let (mut open, mut met, mut albedo) = (0.0, 0.0, Vec3::ZERO);
     for d in AO_DIRECTIONS {
         let d = Vec3::from(d);
-        let (mut s, mut tau) = (0.0f32, 0.0f32);
+        // `through`: the transmittance before the segment, kept as a product so each
+        // segment costs one exponential.
+        let (mut s, mut tau, mut through) = (0.0f32, 0.0f32, 1.0f32);
         for len in AO_SEGMENTS {
             let (scattering, sigma) = scattering_at(scene, x + (s + 0.5 * len) * d);
             if sigma > 0.0 {
                 // The chance that the first collision falls in this segment.
-                let first = (-tau).exp() * (1.0 - (-sigma * len).exp());
+                let across = (-sigma * len).exp();
+                let first = through * (1.0 - across);
                 met += first;
                 albedo += scattering * (first / sigma);
+                through *= across;
             }
             tau += sigma * len;
             if tau >= TAU_OPAQUE {
