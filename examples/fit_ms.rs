@@ -14,6 +14,7 @@
 //!
 //!     cargo run --release -p lumivol-core --features fit --example fit_ms [-- SPP]
 
+use glam::{DMat3, DVec3};
 use lumivol_core::Image;
 use lumivol_core::compare::compare;
 use lumivol_core::l2::{MsGains, set_gains};
@@ -111,7 +112,8 @@ fn main() {
             inter,
         });
     }
-    let k = solve3(ata, atb);
+    // The normal equations are well posed: every term is present in some medium.
+    let k = DMat3::from_cols_array_2d(&ata).inverse() * DVec3::from_array(atb);
     set_gains(MsGains::FITTED);
     println!(
         "fitted: MS_GAIN = {:.3}, MS_GAIN_G = {:.3}, MS_INTERREFLECTION = {:.3} (compiled: {:?})",
@@ -147,24 +149,4 @@ fn main() {
             sum(&compiled) / sum(&c.truth)
         );
     }
-}
-
-/// Solves the 3×3 system `a·x = b` (Cramer's rule; the normal equations are well posed
-/// because every term is present in some medium).
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
-    let det = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(a);
-    let mut x = [0.0; 3];
-    for (i, xi) in x.iter_mut().enumerate() {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][i] = b[r];
-        }
-        *xi = det(m) / d;
-    }
-    x
 }
