@@ -360,9 +360,9 @@ pub struct ShadedStep {
 /// Shades the step `span = [front, t]` (mm along `ray`) whose end samples have
 /// extinctions `sigmas = (σ_prev, σ)`; `samples` hold the volumes at `t`. A step
 /// integrated in cells ([`step_depth`]) is shaded at its emission centre, with the
-/// volumes sampled there and its optical depth spread evenly over it; any other is
-/// shaded with the volumes at `t` as a [`linear_step`], its light taken where its
-/// extinction is centred. Each volume's [`Source`] is weighted by
+/// volumes sampled there and its optical depth spread evenly over it; any other is a
+/// [`linear_step`] lit at its emission centre and shaded with the volumes at `t`, or at
+/// the centre when it is optically thick or leaves matter (`σ = 0` at `t`). Each volume's [`Source`] is weighted by
 /// its extinction and integrated over the step with [`step_shares`]. `carry` is the
 /// ratio [`in_step_rate`] falls back on; the one returned is the step's own half-space
 /// ratio when the ray enters matter there (the previous sample thin), else `carry`.
@@ -397,21 +397,21 @@ pub fn shade_step(
                 (x, xl, gather(scene, x, samples), d.tau, 0.0)
             }
         }
-        None if sigmas.1 > 0.0 => {
+        None => {
             let r = linear_step(sigmas, length, hint);
             let xl = ray.origin + (front + r.centre) * ray.dir;
-            let (mut x, mut sigma) = (ray.origin + t * ray.dir, sigmas.1);
-            // An optically thick step emits near its front: shade it there.
-            if r.tau > THICK_STEP_TAU {
+            let (mut x, mut sigma, mut rtau) = (ray.origin + t * ray.dir, sigmas.1, r.tau_centre);
+            // An optically thick step emits near its front, and a step that leaves
+            // matter holds it only there: shade it there.
+            if r.tau > THICK_STEP_TAU || sigmas.1 <= 0.0 {
                 let s = gather(scene, xl, samples);
                 match s > 0.0 {
                     true => (x, sigma) = (xl, s),
-                    false => sigma = gather(scene, x, samples),
+                    false => (sigma, rtau) = (gather(scene, x, samples), 0.0),
                 }
             }
-            (x, xl, sigma, r.tau, r.tau_centre)
+            (x, xl, sigma, r.tau, rtau)
         }
-        None => return empty,
     };
     if sigma <= 0.0 || tau <= 0.0 {
         return empty;

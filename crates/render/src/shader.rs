@@ -197,20 +197,19 @@ fn sample_point(volumes: usize) -> String {
     var tau: f32;
     var lead_tau: f32;
     if !depth.valid {{
-        if sigma_t <= 0.0 {{
-            return empty;
-        }}
         let r = linear_step(sigma_prev, sigma_t, length, hint);
         xl = origin + (front + r.centre) * dir;
         tau = r.tau;
         lead_tau = r.tau_centre;
-        // An optically thick step emits near its front: shade it there.
-        if tau > THICK_STEP_TAU {{
+        // An optically thick step emits near its front, and a step that leaves matter
+        // holds it only there: shade it there.
+        if tau > THICK_STEP_TAU || sigma_t <= 0.0 {{
             sigma = 0.0;
 {gather_l}            if sigma > 0.0 {{
                 x = xl;
             }} else {{
                 sigma = 0.0;
+                lead_tau = 0.0;
 {gather_t2}            }}
         }}
     }} else {{
