@@ -102,7 +102,7 @@ struct Material {
     scatter: f32,
 }
 
-// One volume's sample. Twin: lumivol_core::march::VolumeSample (`valid` = Some).
+// One volume's sample. Twin: lumivol_core::sample::VolumeSample (`valid` = Some).
 struct VolumeSample {
     material: Material,
     gradient: vec3f,
@@ -111,7 +111,8 @@ struct VolumeSample {
 }
 
 // What sample_point gives for one step: its total extinction, the radiance it emits
-// towards the eye (before the view transmittance in front of it) and its length (mm).
+// towards the eye (before the view transmittance in front of it), its optical depth and
+// the carried ratio.
 struct PointSample {
     // The summed extinction at the sample (the next step's sigma_prev).
     sigma: f32,

@@ -30,7 +30,8 @@ use crate::traversal::{empty_skip, extinction_at, next_sample, union_interval};
 pub use crate::method::Method;
 
 /// A step is integrated in cells when its end samples' extinctions differ by more than
-/// this optical depth over its length.
+/// this optical depth over its length; a linear step above it is shaded at its emission
+/// centre; a step whose previous sample holds less than it counts as entering matter.
 pub const THICK_STEP_TAU: f32 = 0.1;
 
 /// Cells (midpoint samples of the summed extinction) of a step integrated in cells.
@@ -43,7 +44,8 @@ pub const FACE_CELL_TAU: f32 = 0.1;
 /// The face bisection stops once its bracket holds less than this optical depth.
 pub const ENTRY_TAU_TOLERANCE: f32 = 0.02;
 
-/// Most bisection steps when locating a face (a bracket of 1/4096 of two cells).
+/// Most bisection steps when locating a face (a bracket of 1/4096 of the cell it
+/// starts from).
 pub const ENTRY_MAX_BISECTIONS: u32 = 12;
 
 /// The most optical depth to the light by which a step's front is taken to be brighter
@@ -210,7 +212,8 @@ pub struct StepDepth {
     pub tau_centre: f32,
     /// Where that is, mm along the ray (σ taken constant in each cell).
     pub centre: f32,
-    /// The midpoint of the cell holding it, where the extinction is certainly positive.
+    /// The midpoint of the cell holding it, where the extinction is certainly positive
+    /// (`t` itself when every cell was empty and the end sample was not).
     pub cell_mid: f32,
 }
 
