@@ -1,15 +1,6 @@
 // L1: shadow rays through all volumes and an occluded ambient (single scattering).
 // Twin: lumivol_core::l1.
-#import constants
-#import bindings
-#import math
-#import phase
-#import shading
-#import march
-#import shadow
-#import volume
-#import loops
-#import output
+#import common
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     return shadowed_light(x, sigma, TAU_OPAQUE);

@@ -1,16 +1,7 @@
 // L2: L1 plus the multiple-scattering series from the shadow ray's optical depth and
 // the surroundings that the ambient-occlusion rays see.
 // Twin: lumivol_core::l2 (model in docs/method.md).
-#import constants
-#import bindings
-#import math
-#import phase
-#import shading
-#import march
-#import shadow
-#import volume
-#import loops
-#import output
+#import common
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     let tau = shadow_depth(x, scene.light_dir, sigma, ms_tau_stop());

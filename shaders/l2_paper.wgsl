@@ -1,15 +1,6 @@
 // The paper's L2: L1 plus the gradient-guided scatter samples.
 // Twin: lumivol_core::l2_paper.
-#import constants
-#import bindings
-#import math
-#import phase
-#import shading
-#import march
-#import shadow
-#import volume
-#import loops
-#import output
+#import common
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     return shadowed_light(x, sigma, TAU_OPAQUE);

@@ -1,14 +1,5 @@
 // Phong: local shading, no shadows. Twin: lumivol_core::phong.
-#import constants
-#import bindings
-#import math
-#import phase
-#import shading
-#import march
-#import shadow
-#import volume
-#import loops
-#import output
+#import common
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     return LightSample(1.0, 0.0, 1.0, vec3f(0.0));

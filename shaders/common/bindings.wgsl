@@ -123,7 +123,7 @@ struct PointSample {
     carry: f32,
 }
 
-// A method's light at a step's light point. Twin: lumivol_core::march::LightSample.
+// A method's light at a step's light point. Twin: lumivol_core::source::LightSample.
 struct LightSample {
     transmittance: f32,
     optical_depth: f32,
@@ -131,7 +131,7 @@ struct LightSample {
     surround_albedo: vec3f,
 }
 
-// One volume's source per unit extinction. Twin: lumivol_core::march::Source.
+// One volume's source per unit extinction. Twin: lumivol_core::source::Source.
 struct Source {
     light: vec3f,
     ms: vec3f,

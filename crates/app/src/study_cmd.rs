@@ -1,21 +1,17 @@
 //! `lumivol study`: every method and quality setting against converged ground truth,
 //! speed against accuracy — a CSV, charts with the Pareto front, and image strips.
 
-use std::collections::hash_map::DefaultHasher;
-use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use lumivol_core::compare::{Comparison, compare, noise_free_rel_rmse};
-use lumivol_core::demo::{MNI_T1_STEP_WINDOW, demo_scene, tf_pairs};
-use lumivol_core::load::load_volume;
+use lumivol_core::compare::{Comparison, compare, noise_free_rel_rmse, rel_noise};
 use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
-use lumivol_core::{Image, Method, Scene, SceneVolume, Truth};
+use lumivol_core::truths::{cached_truth, ct_path, study_scenes};
+use lumivol_core::{Image, Method, Scene, Truth};
 use lumivol_render::{GpuContext, Renderer};
 
 #[derive(Args, Debug)]
@@ -106,53 +102,14 @@ impl Row {
 }
 
 fn scenes(args: &StudyArgs) -> Result<Vec<(String, Scene)>> {
-    let mut out = Vec::new();
-    for name in &args.scenes {
-        match name.as_str() {
-            "synthetic" => out.push(("synthetic".to_string(), demo_scene("pair")?)),
-            "mni" => {
-                let base = demo_scene("mni")?;
-                for (label, a, b) in tf_pairs() {
-                    let mut s = base.clone();
-                    s.volumes[0].transfer_function = a;
-                    s.volumes[1].transfer_function = b;
-                    s.volumes[0].window = MNI_T1_STEP_WINDOW;
-                    out.push((format!("mni-{}", &label[..2]), s));
-                }
-            }
-            "ct" => {
-                let p = args.data.join("ct/ct_cranium.nii.gz");
-                if p.exists() {
-                    let mut v = SceneVolume::new_auto(Arc::new(load_volume(&p)?));
-                    v.source = Some(p);
-                    out.push(("ct".to_string(), Scene::with_auto_camera(vec![v])));
-                } else {
-                    eprintln!("study: {} not found, skipping the CT scene", p.display());
-                }
-            }
-            other => anyhow::bail!("--scenes: unknown scene {other:?}; use synthetic, mni, ct"),
-        }
+    let scenes = study_scenes(&args.scenes, &args.data)?;
+    if args.scenes.iter().any(|g| g == "ct") && !scenes.iter().any(|(n, _)| n == "ct") {
+        eprintln!(
+            "study: {} not found, skipping the CT scene",
+            ct_path(&args.data).display()
+        );
     }
-    Ok(out)
-}
-
-/// A cache key for a ground truth: the scene's appearance, camera, light, settings, size,
-/// samples and depth.
-fn key(scene: &Scene, w: u32, h: u32, spp: u32, depth: u32) -> u64 {
-    let mut hs = DefaultHasher::new();
-    for v in &scene.volumes {
-        format!(
-            "{}{:?}{:?}{:?}{}{}",
-            v.name, v.data.dims, v.window, v.transfer_function, v.density_scale, v.visible
-        )
-        .hash(&mut hs);
-    }
-    format!(
-        "{:?}{:?}{:?}{w}{h}{spp}{depth}",
-        scene.camera, scene.light, scene.settings
-    )
-    .hash(&mut hs);
-    hs.finish()
+    Ok(scenes)
 }
 
 /// A path-traced ground truth: its mean, its per-pixel standard error and its relative
@@ -188,15 +145,6 @@ fn ground_truth(
     spp: u32,
 ) -> Result<GroundTruth> {
     let (w, h) = size(args);
-    let k = key(scene, w, h, spp, depth);
-    let dir = args.out.join("cache");
-    std::fs::create_dir_all(&dir)?;
-    let mean_path = dir.join(format!("{name}-depth{depth}-{k:016x}.exr"));
-    let err_path = dir.join(format!("{name}-depth{depth}-{k:016x}-stderr.exr"));
-    if mean_path.exists() && err_path.exists() {
-        let (m, e) = (Image::load_exr(&mean_path)?, Image::load_exr(&err_path)?);
-        return Ok(GroundTruth::new(m, e));
-    }
     let bar = ProgressBar::with_draw_target(Some(h as u64), ProgressDrawTarget::stderr());
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} rows, {eta} left").unwrap(),
@@ -209,31 +157,19 @@ fn ground_truth(
             depth.to_string()
         }
     ));
-    let r = render_path(
-        &PreparedScene::new(scene),
+    let r = cached_truth(
+        scene,
+        name,
         PathSettings {
             spp,
             max_depth: depth,
         },
-        w,
-        h,
+        (w, h),
+        &args.out.join("cache"),
         &|n| bar.set_position(n as u64),
-    );
+    )?;
     bar.finish_and_clear();
-    r.mean.save(&mean_path)?;
-    r.std_err.save(&err_path)?;
     Ok(GroundTruth::new(r.mean, r.std_err))
-}
-
-fn rel_noise(mean: &Image, err: &Image) -> f64 {
-    let (mut e2, mut m2) = (0.0f64, 0.0f64);
-    for (m, e) in mean.pixels.iter().zip(&err.pixels) {
-        for c in 0..3 {
-            e2 += (e[c] as f64).powi(2);
-            m2 += (m[c] as f64).powi(2);
-        }
-    }
-    (e2 / m2.max(1e-30)).sqrt()
 }
 
 fn size(args: &StudyArgs) -> (u32, u32) {

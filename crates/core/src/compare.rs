@@ -120,6 +120,19 @@ pub fn noise_free_rel_rmse(
     })
 }
 
+/// A Monte Carlo image's own noise relative to its signal: `‖std_err‖ / ‖mean‖` over
+/// the rgb channels of every pixel (0 for a noise-free image).
+pub fn rel_noise(mean: &Image, std_err: &Image) -> f64 {
+    let (mut e2, mut m2) = (0.0f64, 0.0f64);
+    for (m, e) in mean.pixels.iter().zip(&std_err.pixels) {
+        for c in 0..3 {
+            e2 += (e[c] as f64).powi(2);
+            m2 += (m[c] as f64).powi(2);
+        }
+    }
+    (e2 / m2.max(1e-30)).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,13 +7,11 @@
 //!   and compiled into the binary), the paper's MRI + DTI case.
 
 use std::f32::consts::PI;
-use std::path::Path;
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
 use crate::error::{Error, Result};
-use crate::nifti_io::read_nifti;
 use crate::scene::{Scene, SceneVolume};
 use crate::transfer::{ControlPoint, TransferFunction};
 use crate::volume::{VolumeData, Voxels};
@@ -25,7 +23,13 @@ pub const DEMOS: &[&str] = &["pair", "mni"];
 pub fn demo_scene(name: &str) -> Result<Scene> {
     match name {
         "pair" => Ok(pair_scene()),
+        #[cfg(feature = "io")]
         "mni" => mni_scene(),
+        #[cfg(not(feature = "io"))]
+        "mni" => Err(Error::invalid(
+            "--demo",
+            "the mni demo's data needs lumivol-core's io feature",
+        )),
         other => Err(Error::invalid(
             "--demo",
             format!("unknown demo {other:?}; known demos: {}", DEMOS.join(", ")),
@@ -121,12 +125,16 @@ fn pair_scene() -> Scene {
     scene
 }
 
+#[cfg(feature = "io")]
 const T1_GZ: &[u8] = include_bytes!("../../../assets/mni/t1.nii.gz");
+#[cfg(feature = "io")]
 const FA_GZ: &[u8] = include_bytes!("../../../assets/mni/fa.nii.gz");
 
+#[cfg(feature = "io")]
 fn mni_scene() -> Result<Scene> {
     let load = |name: &str, bytes: &'static [u8]| {
-        read_nifti(Path::new(name), bytes, bytes.len() as u64).map(Arc::new)
+        let path = std::path::Path::new(name);
+        crate::nifti_io::read_nifti(path, bytes, bytes.len() as u64).map(Arc::new)
     };
     let t1 = load("assets/mni/t1.nii.gz", T1_GZ)?;
     let fa = load("assets/mni/fa.nii.gz", FA_GZ)?;

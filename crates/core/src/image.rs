@@ -1,9 +1,5 @@
 //! Linear-radiance images and their files: EXR (f32 RGBA, linear) and PNG (sRGB).
 
-use std::path::Path;
-
-use crate::error::{Error, Result};
-
 /// A linear RGBA image, rows top to bottom. RGB is radiance (same units as the light's
 /// irradiance per steradian), A is `1 − transmittance`.
 #[derive(Clone, Debug, PartialEq)]
@@ -38,85 +34,6 @@ impl Image {
             .iter()
             .flat_map(|p| [srgb8(p[0]), srgb8(p[1]), srgb8(p[2])])
             .collect()
-    }
-
-    /// Writes PNG (sRGB) or EXR (linear f32 RGBA) by the extension of `path`. The file is
-    /// written to a temporary name beside it and renamed, so a failed write never
-    /// leaves a half-written image.
-    pub fn save(&self, path: &Path) -> Result<()> {
-        let ext = extension(path);
-        let tmp = path.with_file_name(format!(
-            ".{}.partial.{ext}",
-            path.file_name()
-                .map(|n| n.to_string_lossy())
-                .unwrap_or_default()
-        ));
-        let result = match ext.as_str() {
-            "png" => self.write_png(&tmp),
-            "exr" => self.write_exr(&tmp),
-            other => {
-                return Err(Error::invalid(
-                    "--out",
-                    format!(
-                        "{}: unknown image type {other:?}; use .png or .exr",
-                        path.display()
-                    ),
-                ));
-            }
-        };
-        match result.and_then(|_| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))) {
-            Ok(()) => Ok(()),
-            Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
-                Err(e)
-            }
-        }
-    }
-
-    fn write_png(&self, path: &Path) -> Result<()> {
-        image::save_buffer_with_format(
-            path,
-            &self.to_srgb8(),
-            self.width,
-            self.height,
-            image::ColorType::Rgb8,
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| Error::format(path, "png", e.to_string()))
-    }
-
-    fn write_exr(&self, path: &Path) -> Result<()> {
-        let w = self.width as usize;
-        exr::prelude::write_rgba_file(path, w, self.height as usize, |x, y| {
-            let p = self.pixels[y * w + x];
-            (p[0], p[1], p[2], p[3])
-        })
-        .map_err(|e| Error::format(path, "exr", e.to_string()))
-    }
-
-    /// Reads an RGBA EXR written by [`Image::save`] (or any EXR with RGB(A) channels).
-    pub fn load_exr(path: &Path) -> Result<Image> {
-        use exr::prelude::read_first_rgba_layer_from_file;
-        let img = read_first_rgba_layer_from_file(
-            path,
-            |res, _| {
-                let (w, h) = (res.width(), res.height());
-                (w, vec![[0.0f32; 4]; w * h])
-            },
-            |(w, px): &mut (usize, Vec<[f32; 4]>), pos, (r, g, b, a): (f32, f32, f32, f32)| {
-                px[pos.y() * *w + pos.x()] = [r, g, b, a];
-            },
-        )
-        .map_err(|e| match e {
-            exr::error::Error::Io(io) => Error::io(path, io),
-            other => Error::format(path, "exr", other.to_string()),
-        })?;
-        let size = img.layer_data.size;
-        Ok(Image {
-            width: size.width() as u32,
-            height: size.height() as u32,
-            pixels: img.layer_data.channel_data.pixels.1,
-        })
     }
 }
 
@@ -182,12 +99,6 @@ impl Image {
     }
 }
 
-fn extension(path: &Path) -> String {
-    path.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default()
-}
-
 /// The sRGB transfer curve of a linear value in `[0,1]` (clamped).
 pub fn linear_to_srgb(v: f32) -> f32 {
     let v = if v.is_finite() {
@@ -229,5 +140,101 @@ mod tests {
         assert_eq!(linear_to_srgb(0.0), 0.0);
         assert!((linear_to_srgb(1.0) - 1.0).abs() < 1e-6);
         assert!((linear_to_srgb(0.214) - 0.5).abs() < 0.01);
+    }
+}
+
+/// The image files: PNG (sRGB) and EXR (linear), with the `io` feature.
+#[cfg(feature = "io")]
+mod files {
+    use std::path::Path;
+
+    use super::Image;
+    use crate::error::{Error, Result};
+
+    impl Image {
+        /// Writes PNG (sRGB) or EXR (linear f32 RGBA) by the extension of `path`. The file is
+        /// written to a temporary name beside it and renamed, so a failed write never
+        /// leaves a half-written image.
+        pub fn save(&self, path: &Path) -> Result<()> {
+            let ext = extension(path);
+            let tmp = path.with_file_name(format!(
+                ".{}.partial.{ext}",
+                path.file_name()
+                    .map(|n| n.to_string_lossy())
+                    .unwrap_or_default()
+            ));
+            let result = match ext.as_str() {
+                "png" => self.write_png(&tmp),
+                "exr" => self.write_exr(&tmp),
+                other => {
+                    return Err(Error::invalid(
+                        "--out",
+                        format!(
+                            "{}: unknown image type {other:?}; use .png or .exr",
+                            path.display()
+                        ),
+                    ));
+                }
+            };
+            match result.and_then(|_| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))) {
+                Ok(()) => Ok(()),
+                Err(e) => {
+                    let _ = std::fs::remove_file(&tmp);
+                    Err(e)
+                }
+            }
+        }
+
+        fn write_png(&self, path: &Path) -> Result<()> {
+            image::save_buffer_with_format(
+                path,
+                &self.to_srgb8(),
+                self.width,
+                self.height,
+                image::ColorType::Rgb8,
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| Error::format(path, "png", e.to_string()))
+        }
+
+        fn write_exr(&self, path: &Path) -> Result<()> {
+            let w = self.width as usize;
+            exr::prelude::write_rgba_file(path, w, self.height as usize, |x, y| {
+                let p = self.pixels[y * w + x];
+                (p[0], p[1], p[2], p[3])
+            })
+            .map_err(|e| Error::format(path, "exr", e.to_string()))
+        }
+
+        /// Reads an RGBA EXR written by [`Image::save`] (or any EXR with RGB(A) channels).
+        pub fn load_exr(path: &Path) -> Result<Image> {
+            use exr::prelude::read_first_rgba_layer_from_file;
+            let img = read_first_rgba_layer_from_file(
+                path,
+                |res, _| {
+                    let (w, h) = (res.width(), res.height());
+                    (w, vec![[0.0f32; 4]; w * h])
+                },
+                |(w, px): &mut (usize, Vec<[f32; 4]>), pos, (r, g, b, a): (f32, f32, f32, f32)| {
+                    px[pos.y() * *w + pos.x()] = [r, g, b, a];
+                },
+            )
+            .map_err(|e| match e {
+                exr::error::Error::Io(io) => Error::io(path, io),
+                other => Error::format(path, "exr", other.to_string()),
+            })?;
+            let size = img.layer_data.size;
+            Ok(Image {
+                width: size.width() as u32,
+                height: size.height() as u32,
+                pixels: img.layer_data.channel_data.pixels.1,
+            })
+        }
+    }
+
+    fn extension(path: &Path) -> String {
+        path.extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default()
     }
 }

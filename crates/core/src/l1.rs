@@ -4,9 +4,9 @@
 
 use glam::Vec3;
 
-use crate::march::LightSample;
 use crate::prepared::PreparedScene;
 use crate::shadow::{TAU_OPAQUE, shadowed_light};
+use crate::source::LightSample;
 
 /// Phong's local source, now lit through the shadow ray.
 pub use crate::phong::source;

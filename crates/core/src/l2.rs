@@ -17,11 +17,11 @@
 use glam::Vec3;
 use std::f32::consts::PI;
 
-use crate::march::{LightSample, Source, shade_sample};
 use crate::prepared::PreparedScene;
 use crate::sample::VolumeSample;
 use crate::shading::{brdf_cos, facing_normal, phase_split};
 use crate::shadow::{TAU_OPAQUE, shadow_depth, surroundings, transmittance};
+use crate::source::{LightSample, Source, shade_sample};
 
 /// Scale of the multiple-scattering gain `G` at `g = 0` (fitted with the `fit_ms`
 /// example on media that are not the study's; see `docs/method.md`).

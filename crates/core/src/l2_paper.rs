@@ -4,11 +4,11 @@
 
 use glam::Vec3;
 
-use crate::march::{LightSample, Source, shade_sample};
 use crate::math::orthonormal_basis;
 use crate::phase::hg_phase;
 use crate::prepared::PreparedScene;
 use crate::sample::{GRADIENT_EPS, VolumeSample, sample_volume};
+use crate::source::{LightSample, Source, shade_sample};
 
 pub use crate::settings::MAX_SCATTER_SAMPLES;
 

@@ -6,12 +6,17 @@
 //! Phong / L1 / L2 source terms, front-to-back compositing, and a Monte Carlo path tracer
 //! used as ground truth. See `docs/method.md` for the model these functions implement.
 //!
-//! No GPU code lives here.
+//! No GPU code lives here. The file formats (loaders, scene files, PNG/EXR, the `mni`
+//! demo's data) sit behind the default `io` feature, so that the GPU renderer builds
+//! without them.
 
 pub mod camera;
 pub mod compare;
+#[cfg(feature = "io")]
+pub mod decode;
 pub mod demo;
 pub mod error;
+#[cfg(feature = "io")]
 #[doc(hidden)]
 pub mod fuzz_entry;
 pub mod gradient;
@@ -20,27 +25,34 @@ pub mod l1;
 pub mod l2;
 pub mod l2_paper;
 pub mod light;
+#[cfg(feature = "io")]
 pub mod load;
 pub mod majorant;
 pub mod march;
 pub mod math;
 pub mod media;
 pub mod method;
+#[cfg(feature = "io")]
 pub mod nifti_io;
 pub mod path;
 pub mod phase;
 pub mod phong;
 pub mod prepared;
+#[cfg(feature = "io")]
 pub mod raw_io;
 pub mod rng;
 pub mod sample;
 pub mod scene;
+#[cfg(feature = "io")]
 pub mod scene_file;
 pub mod settings;
 pub mod shading;
 pub mod shadow;
+pub mod source;
 pub mod transfer;
 pub mod traversal;
+#[cfg(feature = "io")]
+pub mod truths;
 pub mod volume;
 
 pub use camera::Camera;

@@ -8,8 +8,7 @@
 
 use glam::{Mat3, Vec3};
 
-use crate::prepared::window;
-use crate::transfer::Lut;
+use crate::transfer::{Lut, window};
 use crate::volume::VolumeData;
 
 /// Voxels along each edge of a brick.
@@ -119,9 +118,9 @@ impl MajorantGrid {
     }
 }
 
-/// The majorant of volume `vol` at index point `p` (per mm): zero means no matter can be
+/// The majorant `grid` of a volume at index point `p` (per mm): zero means no matter can be
 /// sampled near `p`. Twin of `majorant_lookup` in `shaders/common/volume.wgsl`.
 #[inline]
-pub fn majorant_lookup(vol: &crate::prepared::PreparedVolume, p: Vec3) -> f32 {
-    vol.majorant.lookup(p)
+pub fn majorant_lookup(grid: &MajorantGrid, p: Vec3) -> f32 {
+    grid.lookup(p)
 }

@@ -1,7 +1,7 @@
 //! The front-to-back ray march shared by every interactive method (Phong, L1, L2, …):
 //! sample placement, each step's optical depth and shading point, the in-step light
 //! attenuation and compositing. What a method adds — its light at a step's light point
-//! and its source terms — lives in
+//! and its source terms, on the types of [`crate::source`] — lives in
 //! the method's own module ([`crate::phong`], [`crate::l1`], [`crate::l2_paper`],
 //! [`crate::l2`]). Twin of `shaders/common/march.wgsl`.
 //!
@@ -24,7 +24,7 @@ use crate::math::step_integral;
 use crate::prepared::PreparedScene;
 use crate::rng::pixel_jitter;
 use crate::sample::{GRADIENT_EPS, VolumeSample, sample_volume};
-use crate::shading::{facing_normal, phase_split, shade_response};
+pub use crate::source::{LightSample, Source};
 use crate::traversal::{empty_skip, extinction_at, next_sample, union_interval};
 
 pub use crate::method::Method;
@@ -59,47 +59,6 @@ pub const GRAZING_COSINE: f32 = 0.05;
 
 /// Most rate of light attenuation inside a step, in units of the step's extinction.
 pub const MAX_RATE_RATIO: f32 = 20.0;
-
-/// What a method's light model gives at a step's light point.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LightSample {
-    /// Transmittance to the directional light (1 without shadows).
-    pub transmittance: f32,
-    /// Optical depth to the light (0 without shadows; at least the stop value where the
-    /// shadow ray stopped early).
-    pub optical_depth: f32,
-    /// Fraction of the uniform environment that arrives (1 for an unshadowed ambient);
-    /// for L2, the surroundings' openness (`shadow::Surroundings`) even with the ambient
-    /// off.
-    pub occlusion: f32,
-    /// Albedo of the matter around the point (`shadow::Surroundings`; L2 only, 0 for the
-    /// other methods).
-    pub surround_albedo: Vec3,
-}
-
-impl LightSample {
-    /// Light that arrives unattenuated from the light and the environment.
-    pub const UNSHADOWED: LightSample = LightSample {
-        transmittance: 1.0,
-        optical_depth: 0.0,
-        occlusion: 1.0,
-        surround_albedo: Vec3::ZERO,
-    };
-}
-
-/// One volume's source radiance at a sample, per unit of its extinction, split by how
-/// each part fades inside the step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Source {
-    /// Light from the directional light at the step's light point (fades at the in-step rate).
-    pub light: Vec3,
-    /// Multiply scattered light at the light point (fades at `ms_rate` × the in-step rate).
-    pub ms: Vec3,
-    /// Its rate, relative to the direct light's.
-    pub ms_rate: Vec3,
-    /// Light from the environment (does not fade inside the step).
-    pub ambient: Vec3,
-}
 
 /// Running front-to-back composite: radiance and transmittance.
 #[derive(Clone, Copy, Debug)]
@@ -420,7 +379,7 @@ pub fn shade_step(
         return empty;
     }
     let sigma_step = tau / length;
-    let light = light_sample(scene, method, xl, sigma);
+    let light = method.light_sample(scene, xl, sigma);
     let (rate, next_carry) = match (method.shadows(), dominant(samples)) {
         (true, Some(d)) => {
             let ratio = surface_ratio(&d, ray.dir, scene.light_dir);
@@ -438,7 +397,7 @@ pub fn shade_step(
     let mut emitted = Vec3::ZERO;
     for (i, vs) in samples.iter().enumerate() {
         let Some(vs) = vs else { continue };
-        let s = source(scene, method, i, x, vs, to_eye, &light);
+        let s = method.source(scene, i, x, vs, to_eye, &light);
         emitted += emit(vs, &s, &shares);
     }
     ShadedStep {
@@ -502,36 +461,6 @@ pub fn emit(vs: &VolumeSample, s: &Source, shares: &StepShares) -> Vec3 {
         e += s.ms * Vec3::new(share(s.ms_rate.x), share(s.ms_rate.y), share(s.ms_rate.z));
     }
     vs.material.sigma * (e + s.ambient * shares.ambient)
-}
-
-/// The method's light at world point `x` (a step's light point) with extinction `sigma` there.
-#[inline]
-pub fn light_sample(scene: &PreparedScene, method: Method, x: Vec3, sigma: f32) -> LightSample {
-    match method {
-        Method::Phong => crate::phong::light_sample(scene, x, sigma),
-        Method::L1 => crate::l1::light_sample(scene, x, sigma),
-        Method::L2Paper => crate::l2_paper::light_sample(scene, x, sigma),
-        Method::L2 => crate::l2::light_sample(scene, x, sigma),
-    }
-}
-
-/// The method's [`Source`] for volume `index`'s sample `vs` at world point `x`.
-#[inline]
-pub fn source(
-    scene: &PreparedScene,
-    method: Method,
-    index: usize,
-    x: Vec3,
-    vs: &VolumeSample,
-    to_eye: Vec3,
-    light: &LightSample,
-) -> Source {
-    match method {
-        Method::Phong => crate::phong::source(scene, index, x, vs, to_eye, light),
-        Method::L1 => crate::l1::source(scene, index, x, vs, to_eye, light),
-        Method::L2Paper => crate::l2_paper::source(scene, index, x, vs, to_eye, light),
-        Method::L2 => crate::l2::source(scene, index, x, vs, to_eye, light),
-    }
 }
 
 /// The volume sample with the largest extinction (the one whose surface shapes the
@@ -598,36 +527,6 @@ pub fn in_step_rate(surfaceness: f32, ratio: Option<f32>, sigma: f32, fallback: 
     let m = surfaceness;
     let r = ratio.unwrap_or(fallback);
     (sigma * (m * r + (1.0 - m) * fallback)).max(0.0)
-}
-
-/// The local source every method starts from, per unit extinction:
-/// `a ⊙ E·T_l·R` towards the light and `a ⊙ L_amb·occlusion` from the environment, where
-/// `R` is [`shade_response`] (BRDF weighted by `P = m(1−β)`, HG by `1−P`).
-#[inline]
-pub fn shade_sample(
-    scene: &PreparedScene,
-    vs: &VolumeSample,
-    to_eye: Vec3,
-    light: &LightSample,
-) -> Source {
-    let st = &scene.settings;
-    let n = facing_normal(vs.gradient, to_eye);
-    let p = phase_split(vs.surfaceness, vs.material.scatter);
-    let r = shade_response(
-        n,
-        to_eye,
-        scene.light_dir,
-        p,
-        st.hg_g,
-        st.specular,
-        st.shininess,
-    );
-    let a = Vec3::from(vs.material.albedo);
-    Source {
-        light: a * scene.irradiance * (light.transmittance * r),
-        ambient: a * scene.ambient * light.occlusion,
-        ..Source::default()
-    }
 }
 
 /// Front-to-back compositing of one step of optical depth `tau` that emits `emitted`

@@ -1,8 +1,16 @@
 //! The list of rendering methods and what each one is: one arm of [`methods!`] per
 //! method, with its name, label, kernel, inputs and the ground truth it is judged
 //! against. The CLI, the viewer, `bench`, `study`, `cargo bench` and the tests iterate
-//! over [`Method::ALL`]; adding a method is one arm here, one Rust module (its CPU
-//! source term) and one WGSL file (its kernel) of the same name.
+//! over [`Method::ALL`], and the march reaches the method's module through
+//! [`Method::light_sample`] and [`Method::source`]; adding a method is one arm here, one
+//! Rust module (its light and source) and one WGSL file (its kernel) of the same name,
+//! the module's `pub mod` line and its kernel's `include_str!` in lumivol-render.
+
+use glam::Vec3;
+
+use crate::prepared::PreparedScene;
+use crate::sample::VolumeSample;
+use crate::source::{LightSample, Source};
 
 /// Which path-traced ground truth a method approximates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -19,7 +27,7 @@ macro_rules! methods {
         $arm:ident {
             name: $name:literal,
             label: $label:literal,
-            kernel: $kernel:literal,
+            module: $module:ident,
             truth: $truth:ident,
             shadows: $shadows:literal,
             scatter_samples: $samples:literal $(,)?
@@ -47,7 +55,31 @@ macro_rules! methods {
 
             /// The kernel's file name in `shaders/` (and the CPU module's name).
             pub fn kernel(self) -> &'static str {
-                match self { $(Method::$arm => $kernel,)* }
+                match self { $(Method::$arm => stringify!($module),)* }
+            }
+
+            /// The method's light at world point `x` (a step's light point, mm) with
+            /// extinction `sigma` (per mm) there: its module's `light_sample`.
+            #[inline]
+            pub fn light_sample(self, scene: &PreparedScene, x: Vec3, sigma: f32) -> LightSample {
+                match self { $(Method::$arm => crate::$module::light_sample(scene, x, sigma),)* }
+            }
+
+            /// The method's [`Source`] for volume `index`'s sample `vs` at world point
+            /// `x`, seen from `to_eye` and lit by `light`: its module's `source`.
+            #[inline]
+            pub fn source(
+                self,
+                scene: &PreparedScene,
+                index: usize,
+                x: Vec3,
+                vs: &VolumeSample,
+                to_eye: Vec3,
+                light: &LightSample,
+            ) -> Source {
+                match self {
+                    $(Method::$arm => crate::$module::source(scene, index, x, vs, to_eye, light),)*
+                }
             }
 
             /// The ground truth this method is meant to approach.
@@ -71,24 +103,24 @@ macro_rules! methods {
 methods! {
     /// Local shading, no shadows: the light arrives unattenuated everywhere.
     Phong {
-        name: "phong", label: "Phong", kernel: "phong", truth: Single,
+        name: "phong", label: "Phong", module: phong, truth: Single,
         shadows: false, scatter_samples: false,
     },
     /// Phong's source term lit through a shadow ray to the light, with occluded
     /// ambient: single scattering with shadows.
     L1 {
-        name: "l1", label: "L1 shadows", kernel: "l1", truth: Single,
+        name: "l1", label: "L1 shadows", module: l1, truth: Single,
         shadows: true, scatter_samples: false,
     },
     /// The paper's reading of L2: L1 plus the gradient-guided scatter samples.
     L2Paper {
-        name: "l2-paper", label: "L2 (paper)", kernel: "l2_paper", truth: Multiple,
+        name: "l2-paper", label: "L2 (paper)", module: l2_paper, truth: Multiple,
         shadows: true, scatter_samples: true,
     },
     /// L1 plus all higher orders of scattering, from the shadow ray's optical depth and
     /// the surroundings that the occlusion rays see.
     L2 {
-        name: "l2", label: "L2 multiple scattering", kernel: "l2", truth: Multiple,
+        name: "l2", label: "L2 multiple scattering", module: l2, truth: Multiple,
         shadows: true, scatter_samples: false,
     },
 }

@@ -10,8 +10,8 @@ use flate2::read::MultiGzDecoder;
 use glam::{Mat4, Quat, Vec3, Vec4};
 use nifti::{Endianness, NiftiHeader};
 
+use crate::decode::{SourceType, decode_voxels, volume_name};
 use crate::error::{Error, Result};
-use crate::load::{SourceType, decode_voxels, volume_name};
 use crate::volume::{MAX_VOXELS, VolumeData, check_affine, check_dims};
 
 const HEADER_BYTES: usize = 348;

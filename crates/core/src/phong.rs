@@ -3,9 +3,9 @@
 
 use glam::Vec3;
 
-use crate::march::{LightSample, Source, shade_sample};
 use crate::prepared::PreparedScene;
 use crate::sample::VolumeSample;
+use crate::source::{LightSample, Source, shade_sample};
 
 /// Phong casts no rays: the light is unattenuated everywhere.
 #[inline]

@@ -7,7 +7,7 @@ use crate::camera::CameraFrame;
 use crate::majorant::MajorantGrid;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
-use crate::transfer::Lut;
+use crate::transfer::{Lut, window};
 use crate::volume::{VolumeData, sample_trilinear};
 
 /// One visible volume, ready to sample.
@@ -111,10 +111,4 @@ impl PreparedVolume<'_> {
             self.window_inv_width,
         )
     }
-}
-
-/// Maps a physical value to `s ∈ [0,1]` through the window `[lo, lo + 1/inv_width]`.
-#[inline]
-pub fn window(value: f32, lo: f32, inv_width: f32) -> f32 {
-    ((value - lo) * inv_width).clamp(0.0, 1.0)
 }

@@ -12,8 +12,8 @@ use std::path::Path;
 use glam::{Mat4, Vec3};
 use serde::Deserialize;
 
+use crate::decode::{SourceType, decode_voxels, volume_name};
 use crate::error::{Error, Result};
-use crate::load::{SourceType, decode_voxels, volume_name};
 use crate::volume::{VolumeData, check_affine, check_dims};
 
 /// The sidecar's fields.

@@ -8,8 +8,8 @@
 use glam::Vec3;
 
 use crate::camera::Ray;
-use crate::march::LightSample;
 use crate::prepared::PreparedScene;
+use crate::source::LightSample;
 use crate::traversal::{empty_skip, extinction_at, last_exit, scattering_at};
 
 /// Optical depth of the first shadow sub-step in matter of the starting point's

@@ -282,6 +282,12 @@ impl Lut {
     }
 }
 
+/// Maps a physical value to `s ∈ [0,1]` through the window `[lo, lo + 1/inv_width]`.
+#[inline]
+pub fn window(value: f32, lo: f32, inv_width: f32) -> f32 {
+    ((value - lo) * inv_width).clamp(0.0, 1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -68,7 +68,7 @@ pub fn last_exit(scene: &PreparedScene, ray: &Ray) -> f32 {
 #[inline]
 pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(vol, p) == 0.0 {
+    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 {
         return 0.0;
     }
     classify(&vol.lut, vol.sample_s(p), vol.density).sigma
@@ -79,7 +79,7 @@ pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
 #[inline]
 pub fn volume_scattering(vol: &PreparedVolume, x: Vec3) -> (Vec3, f32) {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(vol, p) == 0.0 {
+    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 {
         return (Vec3::ZERO, 0.0);
     }
     let m = classify(&vol.lut, vol.sample_s(p), vol.density);
@@ -115,7 +115,7 @@ pub fn empty_distance(vol: &PreparedVolume, x: Vec3, dir: Vec3) -> f32 {
             None => f32::INFINITY,
         };
     }
-    if majorant_lookup(vol, p) > 0.0 {
+    if majorant_lookup(&vol.majorant, p) > 0.0 {
         return 0.0;
     }
     brick_exit(

@@ -28,16 +28,13 @@ fn centroids(v: &VolumeData, threshold: f32) -> (Vec3, Vec3) {
 
 /// The acceptance test of the loader: the MNI T1 (RAS, 1 mm) and the FA map (LAS,
 /// 1.25 mm) overlap in world space (brain centroids within 5 mm), while their index
-/// grids would put them tens of millimetres apart.
+/// grids would put them tens of millimetres apart. It reads the copies shipped in
+/// `assets/mni`, which the `mni` demo compiles in, so it never skips.
 #[test]
 fn mni_t1_and_fa_overlap_in_world_space() {
-    let Some(data) = shared_data() else {
-        eprintln!("skipped: ../shared/data is not present");
-        return;
-    };
-    let t1 =
-        load_volume(&data.join("mni152/mni_icbm152_t1_tal_nlin_sym_09a_converted.nii.gz")).unwrap();
-    let fa = load_volume(&data.join("fa/MNI_FA_template.nii.gz")).unwrap();
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/mni");
+    let t1 = load_volume(&assets.join("t1.nii.gz")).unwrap();
+    let fa = load_volume(&assets.join("fa.nii.gz")).unwrap();
     assert_eq!(t1.dims, [197, 233, 189]);
     assert_eq!(fa.dims, [145, 174, 145]);
     assert!(fa.world_from_index.x_axis.x < 0.0, "FA is LAS: x flipped");

@@ -11,11 +11,22 @@ mod context;
 mod error;
 pub mod gpu_types;
 pub mod passes;
+mod readback;
 mod renderer;
 pub mod shader;
 mod volumes;
 
 pub use context::{GpuContext, device_features, device_limits};
 pub use error::RenderError;
+pub use readback::read_texture;
 pub use renderer::{FrameTimer, RenderTarget, Renderer, TimeSource};
 pub use shader::OutputFormat;
+
+/// The scene model and CPU reference this renderer mirrors, re-exported so that an
+/// embedder depends on `lumivol-render` alone (built without its file formats unless
+/// the embedder asks for `lumivol-core`'s `io` feature).
+pub use lumivol_core;
+pub use lumivol_core::{
+    Camera, Image, Light, Method, RenderSettings, Scene, SceneVolume, TransferFunction, Truth,
+    VolumeData, Voxels,
+};

@@ -14,6 +14,7 @@ use wgpu::util::DeviceExt;
 use crate::error::RenderError;
 use crate::gpu_types::{MAX_VOLUMES, SceneUniform, VolumeUniform};
 use crate::passes::{MAX_PASSES, MarchBounds, loop_budget};
+use crate::readback::{map_read, read_texture};
 use crate::shader::{OutputFormat, compose};
 use crate::volumes::{VolumeTexture, dummy, upload};
 
@@ -447,36 +448,12 @@ impl Renderer {
             height,
         };
         self.render(&mut enc, &frame, method)?;
-        let row = (width * 16).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let read = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: (row * height) as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        enc.copy_texture_to_buffer(
-            target.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &read,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(row),
-                    rows_per_image: None,
-                },
-            },
-            target.size(),
-        );
         self.queue.submit([enc.finish()]);
-        let bytes = self.map_read(&read)?;
+        let bytes = read_texture(&self.device, &self.queue, &target)?;
         self.check_last_frame()?;
         let mut img = Image::new(width, height);
-        for y in 0..height as usize {
-            let line: &[f32] =
-                bytemuck::cast_slice(&bytes[y * row as usize..][..width as usize * 16]);
-            for x in 0..width as usize {
-                img.pixels[y * width as usize + x].copy_from_slice(&line[4 * x..4 * x + 4]);
-            }
-        }
+        let texels: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+        img.pixels.copy_from_slice(texels);
         Ok(img)
     }
 
@@ -614,27 +591,6 @@ impl Renderer {
                 })
             })
     }
-}
-
-/// Maps `buffer` for reading, waits for the GPU, and copies its bytes out.
-fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| RenderError::Gpu(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| RenderError::Gpu(e.to_string()))?
-        .map_err(|e| RenderError::Gpu(e.to_string()))?;
-    let bytes = slice
-        .get_mapped_range()
-        .map_err(|e| RenderError::Gpu(e.to_string()))?
-        .to_vec();
-    buffer.unmap();
-    Ok(bytes)
 }
 
 /// Bytes of one pixel's `MarchState` (bindings.wgsl).

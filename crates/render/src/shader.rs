@@ -1,12 +1,14 @@
 //! The WGSL sources and their assembly: each kernel file in `shaders/` names the shared
-//! modules it needs with `#import NAME` lines (`shaders/common/NAME.wgsl`); the
-//! composer pastes each module once, in order, and fills in the output format.
+//! modules it needs with `#import NAME` lines (`shaders/common/NAME.wgsl`, or
+//! `#import common` for all of [`COMMON_MODULES`]); the composer pastes each module
+//! once, in order, and fills in the output format.
 //!
-//! Two imports are special. `volume` is a per-slot template: it is pasted once per
-//! visible volume with `SLOT` replaced by the slot number. `loops` is generated: the
-//! loops over volumes (`union_interval`, `last_exit`, `extinction_at`, `sample_point`,
-//! `empty_skip`)
-//! unrolled into calls of the per-slot functions. So a pipeline is built per method,
+//! A file's functions after its `#per_volume` line are a per-slot template: they are
+//! pasted once per visible volume with `SLOT` replaced by the slot number. Three
+//! imports are generated: `constants` (from lumivol-core's values), `output` (the
+//! target format's encoding) and `loops`, the loops over volumes (`union_interval`,
+//! `last_exit`, `extinction_at`, `sample_point`, `empty_skip`) unrolled into calls of
+//! the per-slot functions. So a pipeline is built per method,
 //! output format and volume count (on first use; a few ms each), and no kernel ever
 //! picks a texture with a runtime index.
 
@@ -63,16 +65,50 @@ pub fn kernel_source(method: Method) -> &'static str {
     }
 }
 
+/// The shared modules every kernel pastes with `#import common`, in this order: each
+/// `shaders/common/NAME.wgsl` is the twin of lumivol-core's `NAME.rs`, except
+/// `bindings` (the GPU layout) and the generated `constants`, `loops` and `output`.
+pub const COMMON_MODULES: &[&str] = &[
+    "constants",
+    "bindings",
+    "rng",
+    "math",
+    "image",
+    "phase",
+    "shading",
+    "source",
+    "march",
+    "shadow",
+    "volume",
+    "prepared",
+    "transfer",
+    "majorant",
+    "gradient",
+    "traversal",
+    "sample",
+    "loops",
+    "output",
+];
+
 /// The shared module `name` (`shaders/common/NAME.wgsl`).
 pub fn module_source(name: &str) -> Option<&'static str> {
     Some(match name {
         "bindings" => include_str!("../../../shaders/common/bindings.wgsl"),
+        "rng" => include_str!("../../../shaders/common/rng.wgsl"),
         "math" => include_str!("../../../shaders/common/math.wgsl"),
+        "image" => include_str!("../../../shaders/common/image.wgsl"),
         "phase" => include_str!("../../../shaders/common/phase.wgsl"),
         "shading" => include_str!("../../../shaders/common/shading.wgsl"),
+        "source" => include_str!("../../../shaders/common/source.wgsl"),
         "march" => include_str!("../../../shaders/common/march.wgsl"),
         "shadow" => include_str!("../../../shaders/common/shadow.wgsl"),
         "volume" => include_str!("../../../shaders/common/volume.wgsl"),
+        "prepared" => include_str!("../../../shaders/common/prepared.wgsl"),
+        "transfer" => include_str!("../../../shaders/common/transfer.wgsl"),
+        "majorant" => include_str!("../../../shaders/common/majorant.wgsl"),
+        "gradient" => include_str!("../../../shaders/common/gradient.wgsl"),
+        "traversal" => include_str!("../../../shaders/common/traversal.wgsl"),
+        "sample" => include_str!("../../../shaders/common/sample.wgsl"),
         _ => return None,
     })
 }
@@ -259,48 +295,65 @@ fn sample_point(volumes: usize) -> String {
 pub fn compose(method: Method, format: OutputFormat, volumes: usize) -> String {
     let mut out = String::new();
     let mut seen = Vec::new();
-    let source = kernel_source(method);
-    // A kernel's per-volume functions follow its `#per_volume` line: a template pasted
-    // once per slot, like the `volume` module.
-    let (body, per_volume) = source.split_once("#per_volume").unwrap_or((source, ""));
+    let (body, per_volume) = split_per_volume(kernel_source(method));
     for line in body.lines() {
         let Some(name) = line.trim().strip_prefix("#import ") else {
             out.push_str(line);
             out.push('\n');
             continue;
         };
-        let name = name.trim();
-        if seen.contains(&name) {
-            continue;
-        }
-        seen.push(name);
-        out.push_str(&format!("// ---- {name} ----\n"));
-        match name {
-            "constants" => out.push_str(&constants(method)),
-            "output" => out.push_str(match format {
-                OutputFormat::Rgba8Unorm => {
-                    include_str!("../../../shaders/common/output_srgb.wgsl")
-                }
-                _ => include_str!("../../../shaders/common/output_linear.wgsl"),
-            }),
-            "volume" => {
-                let template = module_source(name).expect("volume template");
-                for k in 0..volumes {
-                    out.push_str(&template.replace("SLOT", &k.to_string()));
-                }
+        let names = match name.trim() {
+            "common" => COMMON_MODULES.to_vec(),
+            one => vec![one],
+        };
+        for name in names {
+            if !seen.contains(&name) {
+                seen.push(name);
+                out.push_str(&format!("// ---- {name} ----\n"));
+                out.push_str(&module(method, format, volumes, name));
+                out.push('\n');
             }
-            "loops" => out.push_str(&loops(volumes)),
-            _ => out.push_str(
-                module_source(name).unwrap_or_else(|| panic!("shaders: unknown module {name:?}")),
-            ),
         }
-        out.push('\n');
     }
     out.push_str(&format!("// ---- {} (per volume) ----\n", method.kernel()));
-    for k in 0..volumes {
-        out.push_str(&per_volume.replace("SLOT", &k.to_string()));
-    }
+    out.push_str(&per_slot(per_volume, volumes));
     out.replace("OUTPUT_FORMAT", format.wgsl())
+}
+
+/// A file's text before its `#per_volume` line, and the template after it: functions
+/// that read one volume slot, pasted once per visible volume.
+fn split_per_volume(source: &str) -> (&str, &str) {
+    match source.find("\n#per_volume\n") {
+        Some(i) => (&source[..i + 1], &source[i + "\n#per_volume\n".len()..]),
+        None => (source, ""),
+    }
+}
+
+/// `template` once per slot `0..volumes`, with `SLOT` replaced by the slot number.
+fn per_slot(template: &str, volumes: usize) -> String {
+    (0..volumes)
+        .map(|k| template.replace("SLOT", &k.to_string()))
+        .collect()
+}
+
+/// The WGSL of module `name` for this kernel: generated (`constants`, `loops`,
+/// `output`) or a shared file with its per-volume part instantiated.
+fn module(method: Method, format: OutputFormat, volumes: usize, name: &str) -> String {
+    match name {
+        "constants" => constants(method),
+        "output" => match format {
+            OutputFormat::Rgba8Unorm => include_str!("../../../shaders/common/output_srgb.wgsl"),
+            _ => include_str!("../../../shaders/common/output_linear.wgsl"),
+        }
+        .to_string(),
+        "loops" => loops(volumes),
+        _ => {
+            let src =
+                module_source(name).unwrap_or_else(|| panic!("shaders: unknown module {name:?}"));
+            let (once, template) = split_per_volume(src);
+            format!("{once}{}", per_slot(template, volumes))
+        }
+    }
 }
 
 #[cfg(test)]
@@ -389,14 +442,72 @@ mod tests {
         );
     }
 
+    /// The functions a WGSL file declares (slot suffixes removed).
+    fn declared(wgsl: &str) -> Vec<String> {
+        wgsl.lines()
+            .filter_map(|l| l.strip_prefix("fn "))
+            .map(|rest| {
+                let name: String = rest
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                name.trim_end_matches("_SLOT").to_string()
+            })
+            .collect()
+    }
+
+    /// Twins file for file: every function of `shaders/common/NAME.wgsl` is declared (or
+    /// re-exported) in lumivol-core's `NAME.rs`, and every function of a kernel
+    /// `shaders/KERNEL.wgsl` in the method's module `KERNEL.rs`, except the GPU-only
+    /// ones listed with their twins above; each file's first lines name that twin.
+    #[test]
+    fn every_wgsl_file_has_a_same_named_rust_twin() {
+        let core = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../core/src");
+        let mut files: Vec<(&str, &str)> = COMMON_MODULES
+            .iter()
+            .filter_map(|&n| module_source(n).map(|src| (n, src)))
+            .filter(|(n, _)| *n != "bindings")
+            .collect();
+        files.extend(Method::ALL.iter().map(|&m| (m.kernel(), kernel_source(m))));
+        let mut missing = Vec::new();
+        for (name, wgsl) in files {
+            let rust = std::fs::read_to_string(core.join(format!("{name}.rs")))
+                .unwrap_or_else(|e| panic!("{name}.wgsl has no twin {name}.rs: {e}"));
+            let header: String = wgsl.lines().take(3).collect();
+            assert!(
+                header.contains(&format!("lumivol_core::{name}")),
+                "{name}.wgsl's header does not name its twin lumivol_core::{name}"
+            );
+            for f in declared(wgsl) {
+                let twin = rust.contains(&format!("fn {f}("))
+                    || rust.contains(&format!("fn {f}<"))
+                    || rust.contains(&format!("::{f};"));
+                if !twin && !GPU_ONLY.iter().any(|(n, _)| *n == f) {
+                    missing.push(format!("{name}.wgsl: {f}"));
+                }
+            }
+        }
+        assert!(
+            missing.is_empty(),
+            "no twin in the same-named Rust file: {missing:?}"
+        );
+    }
+
     #[test]
     fn modules_are_pasted_once() {
         let src = compose(Method::L2Paper, OutputFormat::Rgba32Float, 3);
         assert_eq!(src.matches("fn pcg_hash").count(), 1);
         assert_eq!(src.matches("fn sample_volume_").count(), 3);
-        assert!(src.contains("fn scatter_l2_2(") && !src.contains("SLOT"));
+        assert_eq!(src.matches("fn fetch_").count(), 3);
+        assert_eq!(src.matches("fn inside_box(").count(), 1);
+        let code = src.lines().filter(|l| !l.trim_start().starts_with("//"));
+        assert!(src.contains("fn scatter_l2_2(") && !code.clone().any(|l| l.contains("SLOT")));
         assert!(!src.contains("textureSampleLevel(vol3"));
-        assert!(!src.contains("#import"));
+        assert!(
+            !code
+                .clone()
+                .any(|l| l.contains("#import") || l.contains("#per_volume"))
+        );
         assert!(!src.contains("OUTPUT_FORMAT"));
     }
 }

@@ -1,0 +1,112 @@
+//! The speed–accuracy study's scenes and their path-traced ground truths, cached on
+//! disk by everything that shapes the image, so that `lumivol study` and the
+//! `accuracy_probe` example share one set of truths.
+
+use std::hash::{DefaultHasher, Hash, Hasher};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::demo::{MNI_T1_STEP_WINDOW, demo_scene, tf_pairs};
+use crate::error::Result;
+use crate::image::Image;
+use crate::load::load_volume;
+use crate::path::{PathImage, PathSettings, render_path};
+use crate::prepared::PreparedScene;
+use crate::scene::{Scene, SceneVolume};
+
+/// The head CT under `data` (the shared data folder), if it is there.
+pub fn ct_path(data: &Path) -> PathBuf {
+    data.join("ct/ct_cranium.nii.gz")
+}
+
+/// The study's scenes for the group names `synthetic` (the demo pair), `mni` (the MNI
+/// T1 + FA pair under each of the paper's four TF pairs, `mni-T1` … `mni-T4`, the T1
+/// windowed to [`MNI_T1_STEP_WINDOW`]) and `ct` (the head CT with its automatic preset,
+/// from `data`; left out when the file is missing), in the order given.
+pub fn study_scenes(groups: &[String], data: &Path) -> Result<Vec<(String, Scene)>> {
+    let mut out = Vec::new();
+    for group in groups {
+        match group.as_str() {
+            "synthetic" => out.push(("synthetic".to_string(), demo_scene("pair")?)),
+            "mni" => {
+                let base = demo_scene("mni")?;
+                for (label, a, b) in tf_pairs() {
+                    let mut s = base.clone();
+                    s.volumes[0].transfer_function = a;
+                    s.volumes[1].transfer_function = b;
+                    s.volumes[0].window = MNI_T1_STEP_WINDOW;
+                    out.push((format!("mni-{}", &label[..2]), s));
+                }
+            }
+            "ct" => {
+                let p = ct_path(data);
+                if p.exists() {
+                    let mut v = SceneVolume::new_auto(Arc::new(load_volume(&p)?));
+                    v.source = Some(p);
+                    out.push(("ct".to_string(), Scene::with_auto_camera(vec![v])));
+                }
+            }
+            other => {
+                return Err(crate::error::Error::invalid(
+                    "--scenes",
+                    format!("unknown scene {other:?}; use synthetic, mni, ct"),
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A cache key for a ground truth: the scene's appearance, camera, light, settings, the
+/// image size, the samples per pixel and the path depth.
+pub fn truth_key(scene: &Scene, (w, h): (u32, u32), spp: u32, depth: u32) -> u64 {
+    let mut hs = DefaultHasher::new();
+    for v in &scene.volumes {
+        format!(
+            "{}{:?}{:?}{:?}{}{}",
+            v.name, v.data.dims, v.window, v.transfer_function, v.density_scale, v.visible
+        )
+        .hash(&mut hs);
+    }
+    format!(
+        "{:?}{:?}{:?}{w}{h}{spp}{depth}",
+        scene.camera, scene.light, scene.settings
+    )
+    .hash(&mut hs);
+    hs.finish()
+}
+
+/// The path-traced truth of scene `name` at `size` with `spp` paths per pixel and
+/// `max_depth` bounces (0: all orders, 1: single scattering): read from `cache` when a
+/// run with the same key left it there, else rendered (`progress` gets the rows done)
+/// and written there as two EXRs, the mean and its per-pixel standard error.
+pub fn cached_truth(
+    scene: &Scene,
+    name: &str,
+    settings: PathSettings,
+    size: (u32, u32),
+    cache: &Path,
+    progress: &(dyn Fn(u32) + Sync),
+) -> Result<PathImage> {
+    let (spp, depth) = (settings.spp, settings.max_depth);
+    let k = truth_key(scene, size, spp, depth);
+    let mean_path = cache.join(format!("{name}-depth{depth}-{k:016x}.exr"));
+    let err_path = cache.join(format!("{name}-depth{depth}-{k:016x}-stderr.exr"));
+    if mean_path.exists() && err_path.exists() {
+        return Ok(PathImage {
+            mean: Image::load_exr(&mean_path)?,
+            std_err: Image::load_exr(&err_path)?,
+        });
+    }
+    let r = render_path(
+        &PreparedScene::new(scene),
+        settings,
+        size.0,
+        size.1,
+        progress,
+    );
+    std::fs::create_dir_all(cache).map_err(|e| crate::error::Error::io(cache, e))?;
+    r.mean.save(&mean_path)?;
+    r.std_err.save(&err_path)?;
+    Ok(r)
+}

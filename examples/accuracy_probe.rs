@@ -1,0 +1,132 @@
+//! The interactive methods on the CPU against the study's path-traced truths, on the
+//! study's scenes (`lumivol_core::truths`): relRMSE, scale-optimal relRMSE and relRMSE
+//! against the noise-free truth, at the scenes' default steps. A development tool for
+//! the march and the light models that needs no GPU; `lumivol study` is the record. It
+//! reads and writes the study's truth cache, so a study run with the same size, spp and
+//! ambient reuses its truths (and the other way round).
+//!
+//!     cargo run --release -p lumivol-core --example accuracy_probe -- \
+//!         [--size 96x72] [--spp 512] [--ambient A] [--cache target/study/cache] \
+//!         [--scenes synthetic,mni,ct] [--only mni-T1,…] [--methods l1,l2]
+//!
+//! Without `--ambient` the scenes keep their own ambient (as `study` without it).
+
+use std::path::PathBuf;
+
+use lumivol_core::compare::{compare, noise_free_rel_rmse, rel_noise};
+use lumivol_core::march::render;
+use lumivol_core::path::PathSettings;
+use lumivol_core::prepared::PreparedScene;
+use lumivol_core::truths::{cached_truth, study_scenes};
+use lumivol_core::{Method, Truth};
+
+struct Args {
+    size: (u32, u32),
+    spp: u32,
+    ambient: Option<f32>,
+    cache: PathBuf,
+    groups: Vec<String>,
+    only: Option<Vec<String>>,
+    methods: Vec<Method>,
+}
+
+fn list(v: String) -> Vec<String> {
+    v.split(',').map(String::from).collect()
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        size: (96, 72),
+        spp: 512,
+        ambient: None,
+        cache: PathBuf::from("target/study/cache"),
+        groups: list("synthetic,mni,ct".into()),
+        only: None,
+        methods: Method::ALL.to_vec(),
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let value = it.next().ok_or(format!("{flag} needs a value"))?;
+        let number = |what: &str| {
+            value
+                .parse::<f32>()
+                .map_err(|_| format!("{what}: {value:?}"))
+        };
+        match flag.as_str() {
+            "--size" => {
+                let (w, h) = value.split_once('x').ok_or("--size: not WxH")?;
+                a.size = (
+                    w.parse().map_err(|_| "--size")?,
+                    h.parse().map_err(|_| "--size")?,
+                );
+            }
+            "--spp" => a.spp = value.parse().map_err(|_| "--spp: not a count")?,
+            "--ambient" => a.ambient = Some(number("--ambient")?),
+            "--cache" => a.cache = PathBuf::from(value),
+            "--scenes" => a.groups = list(value),
+            "--only" => a.only = Some(list(value)),
+            "--methods" => {
+                a.methods = list(value)
+                    .iter()
+                    .map(|n| Method::from_name(n).ok_or(format!("--methods: unknown {n:?}")))
+                    .collect::<Result<_, _>>()?
+            }
+            other => return Err(format!("unknown argument {other:?}")),
+        }
+    }
+    let ambient_ok = a.ambient.is_none_or(|v| v.is_finite() && v >= 0.0);
+    if a.size.0 == 0 || a.size.1 == 0 || a.spp == 0 || !ambient_ok {
+        return Err("--size and --spp must be positive, --ambient finite and ≥ 0".into());
+    }
+    Ok(a)
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("accuracy_probe: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let a = parse()?;
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    println!("scene\tmethod\ttruth\trel_rmse_%\tscaled_%\tnoise_free_%\ttruth_noise_%\tms");
+    for (name, mut scene) in study_scenes(&a.groups, &data)? {
+        if a.only.as_ref().is_some_and(|o| !o.contains(&name)) {
+            continue;
+        }
+        if let Some(v) = a.ambient {
+            scene.light.ambient = [v; 3];
+        }
+        let truth = |max_depth| {
+            let settings = PathSettings {
+                spp: a.spp,
+                max_depth,
+            };
+            cached_truth(&scene, &name, settings, a.size, &a.cache, &|_| {})
+        };
+        let (single, multiple) = (truth(1)?, truth(0)?);
+        let prepared = PreparedScene::new(&scene);
+        for &m in &a.methods {
+            let start = std::time::Instant::now();
+            let img = render(&prepared, m, a.size.0, a.size.1, &|_| {});
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            let (label, t) = match m.truth() {
+                Truth::Single => ("single", &single),
+                Truth::Multiple => ("multiple", &multiple),
+            };
+            let c = compare(&img, &t.mean, true)?;
+            let free = noise_free_rel_rmse(&img, &t.mean, &t.std_err, true)?;
+            println!(
+                "{name}\t{}\t{label}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{ms:.0}",
+                m.name(),
+                100.0 * c.rel_rmse,
+                100.0 * c.scaled_rel_rmse,
+                100.0 * free,
+                100.0 * rel_noise(&t.mean, &t.std_err),
+            );
+        }
+    }
+    Ok(())
+}

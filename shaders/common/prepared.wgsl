@@ -1,0 +1,11 @@
+// A volume placed and windowed. Twin: lumivol_core::prepared::PreparedVolume.
+
+#per_volume
+
+fn to_index_SLOT(x: vec3f) -> vec3f {
+    return (volumes[SLOT].index_from_world * vec4f(x, 1.0)).xyz;
+}
+
+fn sample_s_SLOT(p: vec3f) -> f32 {
+    return clamp(fetch_SLOT(p) * volumes[SLOT].tex_scale + volumes[SLOT].tex_offset, 0.0, 1.0);
+}

@@ -1,0 +1,86 @@
+// Boxes, bricks and the sample grid along a ray. Twin: lumivol_core::traversal (the
+// loops over volumes, union_interval … empty_skip, are generated: `loops`).
+
+// The interval (t_enter, t_exit) in world mm where the ray is inside the box
+// [-0.5, dims-0.5] of the volume with this index-from-world matrix; t_enter >= t_exit
+// when it misses. Twin: lumivol_core::traversal::ray_box.
+fn ray_box_index(m: mat4x4f, dims: vec3f, origin: vec3f, dir: vec3f) -> vec2f {
+    let o = (m * vec4f(origin, 1.0)).xyz;
+    let d = (m * vec4f(dir, 0.0)).xyz;
+    let lo = vec3f(-0.5);
+    let hi = dims - 0.5;
+    // Per axis, without a loop: llvmpipe's loops share one iteration budget
+    // (lumivol_render::passes), and this runs at every empty shadow sub-step.
+    let flat = abs(d) < vec3f(1e-12);
+    if any(flat & ((o < lo) | (o > hi))) {
+        return vec2f(1.0, 0.0);
+    }
+    let inv = 1.0 / select(d, vec3f(1.0), flat);
+    let ta = (lo - o) * inv;
+    let tb = (hi - o) * inv;
+    let near = select(min(ta, tb), vec3f(-BIG), flat);
+    let far = select(max(ta, tb), vec3f(BIG), flat);
+    let t0 = max(max(max(near.x, near.y), near.z), 0.0);
+    let t1 = min(min(far.x, far.y), far.z);
+    if t0 < t1 {
+        return vec2f(t0, t1);
+    }
+    return vec2f(1.0, 0.0);
+}
+
+// Distance (world mm) from index point p to the faces of its majorant brick, clipped
+// to the box, along index-space direction d. Twin: lumivol_core::traversal::brick_exit.
+fn brick_exit(dims: vec3f, bricks: vec3u, p: vec3f, d: vec3f) -> f32 {
+    let b = vec3f(clamp(vec3i(floor(p / BRICK)), vec3i(0), vec3i(bricks) - 1));
+    let lo = select(b * BRICK, vec3f(-0.5), b == vec3f(0.0));
+    let hi = min((b + 1.0) * BRICK, dims - 0.5);
+    let up = d > vec3f(1e-12);
+    let down = d < vec3f(-1e-12);
+    let safe = select(d, vec3f(1.0), !(up | down));
+    let ta = select(select(vec3f(BIG), (lo - p) / safe, down), (hi - p) / safe, up);
+    return max(min(min(ta.x, ta.y), ta.z), 0.0);
+}
+
+// The first sample index of the grid start + (k + jitter)·step at or beyond t_target
+// (clamped to t_max + step), and at least k + 1. Twin: traversal::next_sample.
+fn next_sample(k: u32, start: f32, t_target: f32, t_max: f32, jitter: f32, step: f32) -> u32 {
+    let t = min(t_target, t_max + step);
+    return max(u32(max(ceil((t - start) / step - jitter), 0.0)), k + 1u);
+}
+
+#per_volume
+
+fn ray_box_SLOT(origin: vec3f, dir: vec3f) -> vec2f {
+    return ray_box_index(volumes[SLOT].index_from_world, volumes[SLOT].dims, origin, dir);
+}
+
+fn empty_distance_SLOT(x: vec3f, dir: vec3f) -> f32 {
+    let p = to_index_SLOT(x);
+    if !inside_box(volumes[SLOT].dims, p) {
+        let i = ray_box_SLOT(x, dir);
+        return select(BIG, i.x, i.x < i.y);
+    }
+    if majorant_lookup_SLOT(p) > 0.0 {
+        return 0.0;
+    }
+    let d = (volumes[SLOT].index_from_world * vec4f(dir, 0.0)).xyz;
+    return brick_exit(volumes[SLOT].dims, volumes[SLOT].bricks, p, d);
+}
+
+fn volume_extinction_SLOT(x: vec3f) -> f32 {
+    let p = to_index_SLOT(x);
+    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 {
+        return 0.0;
+    }
+    return classify_SLOT(sample_s_SLOT(p)).sigma;
+}
+
+// (extinction × albedo, extinction), per mm.
+fn volume_scattering_SLOT(x: vec3f) -> vec4f {
+    let p = to_index_SLOT(x);
+    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 {
+        return vec4f(0.0);
+    }
+    let m = classify_SLOT(sample_s_SLOT(p));
+    return vec4f(m.albedo * m.sigma, m.sigma);
+}
