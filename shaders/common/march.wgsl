@@ -32,8 +32,8 @@ fn step_depth(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, si
         if sigma <= 0.0 {
             return d;
         }
-        let face = face_between(origin, dir, t - 0.5 * h, t, sigma);
-        return StepDepth(true, sigma * (t - face), 0.0, face, t);
+        let face = face_between(origin, dir, t - 0.5 * h, t, 0.0, sigma);
+        return StepDepth(true, sigma * (t - face.at), face.depth, face.at, t);
     }
     let median = emission_median(tau, ratio);
     var j = 0u;
@@ -44,8 +44,15 @@ fn step_depth(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, si
         let sigma_cell = (cum[f + 1u] - cum[f]) / h;
         if sigma_cell * h > FACE_CELL_TAU && before < 0.5 * sigma_cell {
             let mid = front + (f32(f) + 0.5) * h;
-            let face = face_between(origin, dir, max(mid - h, front), mid, sigma_cell);
-            return StepDepth(true, cum[f] + sigma_cell * (mid + 0.5 * h - face) + (tau - cum[f + 1u]), 0.0, face, mid);
+            // The bracket starts at the previous cell's midpoint (the front for the first).
+            var lo = front;
+            var to_lo = 0.0;
+            if f > 0u {
+                lo = mid - h;
+                to_lo = cum[f] - 0.5 * h * before;
+            }
+            let face = face_between(origin, dir, lo, mid, before, sigma_cell);
+            return StepDepth(true, cum[f] + sigma_cell * (mid + 0.5 * h - face.at) + (tau - cum[f + 1u]), to_lo + face.depth, face.at, mid);
         }
         before = sigma_cell;
     }
@@ -53,21 +60,32 @@ fn step_depth(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, si
     return StepDepth(true, tau, median, front + (f32(j) + within) * h, front + (f32(j) + 0.5) * h);
 }
 
-fn face_between(origin: vec3f, dir: vec3f, lo_in: f32, hi_in: f32, sigma: f32) -> f32 {
+// Twin: lumivol_core::march::Face.
+struct Face {
+    at: f32,
+    depth: f32,
+}
+
+fn face_between(origin: vec3f, dir: vec3f, lo_in: f32, hi_in: f32, sigma_lo_in: f32, sigma: f32) -> Face {
     var lo = lo_in;
     var hi = hi_in;
+    var sigma_lo = sigma_lo_in;
+    var depth = 0.0;
     for (var i = 0u; i < ENTRY_MAX_BISECTIONS; i++) {
         if (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
             break;
         }
         let mid = 0.5 * (lo + hi);
-        if extinction_at(origin + mid * dir) >= 0.5 * sigma {
+        let s = extinction_at(origin + mid * dir);
+        if s >= 0.5 * sigma {
             hi = mid;
         } else {
+            depth += 0.5 * (sigma_lo + s) * (mid - lo);
             lo = mid;
+            sigma_lo = s;
         }
     }
-    return hi;
+    return Face(hi, depth);
 }
 
 // Twin: lumivol_core::march::light_ratio; `dom.valid` false stands for None.

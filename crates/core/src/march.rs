@@ -181,7 +181,8 @@ pub struct StepDepth {
 /// differ by more than [`THICK_STEP_TAU`] over the step (`None` otherwise, and when
 /// neither the cells nor the end sample hold matter). The centre is the median of the
 /// step's emission when the light's optical depth grows `ratio` times as fast as the
-/// view's ([`emission_median`]), or a face ([`face_between`], `tau_centre` 0): the first
+/// view's ([`emission_median`]), or a face ([`face_between`], `tau_centre` the view's
+/// depth in front of it, [`Face::depth`]): the first
 /// cell at or before the median holding more than [`FACE_CELL_TAU`] behind one of less
 /// than half its extinction, or, when all cells are empty, the end sample's.
 pub fn step_depth(
@@ -207,11 +208,11 @@ pub fn step_depth(
         if sigma <= 0.0 {
             return None;
         }
-        let face = face_between(scene, ray, (t - 0.5 * h, t), sigma);
+        let face = face_between(scene, ray, (t - 0.5 * h, t), (0.0, sigma));
         return Some(StepDepth {
-            tau: sigma * (t - face),
-            tau_centre: 0.0,
-            centre: face,
+            tau: sigma * (t - face.at),
+            tau_centre: face.depth,
+            centre: face.at,
             cell_mid: t,
         });
     }
@@ -227,11 +228,17 @@ pub fn step_depth(
         let sigma_cell = (cum[f + 1] - cum[f]) / h;
         if sigma_cell * h > FACE_CELL_TAU && before < 0.5 * sigma_cell {
             let mid = front + (f as f32 + 0.5) * h;
-            let face = face_between(scene, ray, ((mid - h).max(front), mid), sigma_cell);
+            // The bracket starts at the previous cell's midpoint (the front for the
+            // first cell), whose extinction `before` is, with the cells' depth to it.
+            let (lo, to_lo) = match f {
+                0 => (front, 0.0),
+                _ => (mid - h, cum[f] - 0.5 * h * before),
+            };
+            let face = face_between(scene, ray, (lo, mid), (before, sigma_cell));
             return Some(StepDepth {
-                tau: cum[f] + sigma_cell * (mid + 0.5 * h - face) + (tau - cum[f + 1]),
-                tau_centre: 0.0,
-                centre: face,
+                tau: cum[f] + sigma_cell * (mid + 0.5 * h - face.at) + (tau - cum[f + 1]),
+                tau_centre: to_lo + face.depth,
+                centre: face.at,
                 cell_mid: mid,
             });
         }
@@ -248,26 +255,46 @@ pub fn step_depth(
     })
 }
 
+/// A face located by [`face_between`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Face {
+    /// Where the summed extinction first reaches half the cell's, mm along the ray.
+    pub at: f32,
+    /// The view's optical depth from the bracket's near end to the last probe in front
+    /// of the face: the trapezoid rule through the probes that fell below half, about 0
+    /// for a sharp face and the outer half of a ramp for a soft one. The light taken at
+    /// the face has already crossed that matter, so the step's lead counts it.
+    pub depth: f32,
+}
+
 /// Where, between `lo` and `hi` (mm along `ray`), the summed extinction first reaches
-/// half of `sigma` (per mm): bisected until the bracket holds less than
-/// [`ENTRY_TAU_TOLERANCE`] optical depths, at most [`ENTRY_MAX_BISECTIONS`] times, and
-/// the bracket's far end returned, so that the point holds matter (`hi` itself when
-/// `σ(hi) ≥ σ/2` is all that is known). For a linear ramp of σ this is the equivalent
-/// sharp face.
-pub fn face_between(scene: &PreparedScene, ray: &Ray, (lo, hi): (f32, f32), sigma: f32) -> f32 {
-    let (mut lo, mut hi) = (lo, hi);
+/// half of `sigma` (per mm), with `sigma_lo` the extinction at `lo`: bisected until the
+/// bracket holds less than [`ENTRY_TAU_TOLERANCE`] optical depths, at most
+/// [`ENTRY_MAX_BISECTIONS`] times, and the bracket's far end returned, so that the point
+/// holds matter (`hi` itself when `σ(hi) ≥ σ/2` is all that is known). For a linear
+/// ramp of σ this is the equivalent sharp face.
+pub fn face_between(
+    scene: &PreparedScene,
+    ray: &Ray,
+    (lo, hi): (f32, f32),
+    (sigma_lo, sigma): (f32, f32),
+) -> Face {
+    let (mut lo, mut hi, mut sigma_lo) = (lo, hi, sigma_lo);
+    let mut depth = 0.0;
     for _ in 0..ENTRY_MAX_BISECTIONS {
         if (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
             break;
         }
         let mid = 0.5 * (lo + hi);
-        if extinction_at(scene, ray.origin + mid * ray.dir) >= 0.5 * sigma {
+        let s = extinction_at(scene, ray.origin + mid * ray.dir);
+        if s >= 0.5 * sigma {
             hi = mid;
         } else {
-            lo = mid;
+            depth += 0.5 * (sigma_lo + s) * (mid - lo);
+            (lo, sigma_lo) = (mid, s);
         }
     }
-    hi
+    Face { at: hi, depth }
 }
 
 /// A step whose extinction is taken to change linearly between its end samples.

@@ -92,11 +92,12 @@ fn half_space_single_scattering_at_any_step() {
 }
 
 /// Δ and Δs changed independently on an opaque TF (σ ≈ 9/mm) on a ball with a one-voxel
-/// edge: the L1 image moves by less than 30 % relRMSE from the finest setting. The
-/// issue's target is 5 %, not reached. Measured 2026-12-14 with steps integrated in
-/// cells: 10.6 % at Δ 0.5 / Δs 1, 16.1 % at Δ 1 / Δs 0.25, 6.6 % at 0.25 / 2, 18.9 % at
-/// 2 / 0.5 and 11.3 % at 0.5 / 0.05 (17.5, 22, –, 25 and – % with the bisection alone);
-/// the half-space test above, with a sharp face, is within 5 %.
+/// edge: the L1 image moves by less than 20 % relRMSE from the finest setting. The
+/// issue's target is 5 %, not reached. Measured 2026-12-17 with the face's lead
+/// (`march::Face::depth`): 7.8 % at Δ 0.5 / Δs 1, 13.7 % at Δ 1 / Δs 0.25, 5.9 % at
+/// 0.25 / 2, 17.4 % at 2 / 0.5 and 7.3 % at 0.5 / 0.05; before it (lead 0 at a face)
+/// 10.6, 16.1, 6.6, 18.9 and 11.3 %, and with the bisection alone 17.5, 22, –, 25 and
+/// – %. The half-space test above, with a sharp face, is within 5 % (worst 3.1 %).
 #[test]
 fn opaque_l1_is_independent_of_each_step() {
     let affine = Mat4::from_scale(Vec3::splat(1.0));
@@ -127,7 +128,7 @@ fn opaque_l1_is_independent_of_each_step() {
         let c = lumivol_core::compare::compare(&img, &fine, true).unwrap();
         eprintln!("Δ {step}, Δs {shadow}: {:.1} %", 100.0 * c.rel_rmse);
         assert!(
-            c.rel_rmse < 0.30,
+            c.rel_rmse < 0.20,
             "Δ {step}, Δs {shadow}: {:.1} %",
             100.0 * c.rel_rmse
         );
