@@ -1,6 +1,7 @@
 //! The interactive methods on the CPU against the study's path-traced truths, on the
-//! study's scenes (`lumivol_core::truths`): relRMSE, scale-optimal relRMSE and relRMSE
-//! against the noise-free truth, at the scenes' default steps. A development tool for
+//! study's scenes (`lumivol_core::truths`): relRMSE, scale-optimal relRMSE, relRMSE
+//! against the noise-free truth and the summed radiance over the truth's, at the
+//! scenes' default steps. A development tool for
 //! the march and the light models that needs no GPU; `lumivol study` is the record. It
 //! reads and writes the study's truth cache, so a study run with the same size, spp and
 //! ambient reuses its truths (and the other way round).
@@ -18,7 +19,7 @@ use lumivol_core::march::render;
 use lumivol_core::path::PathSettings;
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::truths::{cached_truth, study_scenes};
-use lumivol_core::{Method, Truth};
+use lumivol_core::{Image, Method, Truth};
 
 struct Args {
     size: (u32, u32),
@@ -91,7 +92,9 @@ fn main() {
 fn run() -> Result<(), Box<dyn std::error::Error>> {
     let a = parse()?;
     let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    println!("scene\tmethod\ttruth\trel_rmse_%\tscaled_%\tnoise_free_%\ttruth_noise_%\tms");
+    println!(
+        "scene\tmethod\ttruth\trel_rmse_%\tscaled_%\tnoise_free_%\tbrightness\ttruth_noise_%\tms"
+    );
     for (name, mut scene) in study_scenes(&a.groups, &data)? {
         if a.only.as_ref().is_some_and(|o| !o.contains(&name)) {
             continue;
@@ -119,14 +122,21 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             let c = compare(&img, &t.mean, true)?;
             let free = noise_free_rel_rmse(&img, &t.mean, &t.std_err, true)?;
             println!(
-                "{name}\t{}\t{label}\t{:.1}\t{:.1}\t{:.1}\t{:.1}\t{ms:.0}",
+                "{name}\t{}\t{label}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{:.1}\t{ms:.0}",
                 m.name(),
                 100.0 * c.rel_rmse,
                 100.0 * c.scaled_rel_rmse,
                 100.0 * free,
+                brightness(&img, &t.mean),
                 100.0 * rel_noise(&t.mean, &t.std_err),
             );
         }
     }
     Ok(())
+}
+
+/// The method's summed radiance over the truth's (rgb, every pixel): above 1 too bright.
+fn brightness(img: &Image, truth: &Image) -> f64 {
+    let sum = |i: &Image| -> f64 { i.pixels.iter().map(|p| (p[0] + p[1] + p[2]) as f64).sum() };
+    sum(img) / sum(truth).max(1e-30)
 }
