@@ -1,9 +1,8 @@
 //! Opening volume files by their extension; the voxel decoding that every format
-//! shares is [`crate::decode`].
+//! shares, and [`crate::decode::volume_name`], are in [`crate::decode`].
 
 use std::path::Path;
 
-pub use crate::decode::{SourceType, decode_voxels, volume_name};
 use crate::error::{Error, Result};
 use crate::volume::VolumeData;
 

@@ -24,7 +24,7 @@ use crate::math::step_integral;
 use crate::prepared::PreparedScene;
 use crate::rng::pixel_jitter;
 use crate::sample::{GRADIENT_EPS, VolumeSample, sample_volume};
-pub use crate::source::{LightSample, Source};
+use crate::source::Source;
 use crate::traversal::{empty_skip, extinction_at, next_sample, union_interval};
 
 pub use crate::method::Method;

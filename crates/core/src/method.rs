@@ -1,5 +1,5 @@
 //! The list of rendering methods and what each one is: one arm of [`methods!`] per
-//! method, with its name, label, kernel, inputs and the ground truth it is judged
+//! method, with its name, label, module (CPU module and kernel file), inputs and the ground truth it is judged
 //! against. The CLI, the viewer, `bench`, `study`, `cargo bench` and the tests iterate
 //! over [`Method::ALL`], and the march reaches the method's module through
 //! [`Method::light_sample`] and [`Method::source`]; adding a method is one arm here, one

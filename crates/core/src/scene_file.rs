@@ -24,9 +24,10 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::camera::Camera;
+use crate::decode::volume_name;
 use crate::error::{Error, Result};
 use crate::light::Light;
-use crate::load::{load_volume, volume_name};
+use crate::load::load_volume;
 use crate::scene::{Scene, SceneVolume, check_density, check_window};
 use crate::settings::RenderSettings;
 use crate::transfer::TransferFunction;

@@ -90,8 +90,8 @@ impl FrameTimer {
     /// The last submitted frame's GPU time in ms; waits for the GPU to finish it.
     pub fn read_ms(&self, device: &wgpu::Device) -> Result<f64, RenderError> {
         let bytes = map_read(device, &self.read)?;
-        let t: &[u64] = bytemuck::cast_slice(&bytes);
-        Ok(t[1].saturating_sub(t[0]) as f64 * self.period_ns / 1e6)
+        let t = |i: usize| bytemuck::pod_read_unaligned::<u64>(&bytes[8 * i..8 * i + 8]);
+        Ok(t(1).saturating_sub(t(0)) as f64 * self.period_ns / 1e6)
     }
 }
 
@@ -452,8 +452,10 @@ impl Renderer {
         let bytes = read_texture(&self.device, &self.queue, &target)?;
         self.check_last_frame()?;
         let mut img = Image::new(width, height);
-        let texels: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
-        img.pixels.copy_from_slice(texels);
+        // A byte vector promises no f32 alignment: read each texel unaligned.
+        for (px, texel) in img.pixels.iter_mut().zip(bytes.chunks_exact(16)) {
+            *px = bytemuck::pod_read_unaligned(texel);
+        }
         Ok(img)
     }
 

@@ -323,8 +323,9 @@ pub fn compose(method: Method, format: OutputFormat, volumes: usize) -> String {
 /// A file's text before its `#per_volume` line, and the template after it: functions
 /// that read one volume slot, pasted once per visible volume.
 fn split_per_volume(source: &str) -> (&str, &str) {
-    match source.find("\n#per_volume\n") {
-        Some(i) => (&source[..i + 1], &source[i + "\n#per_volume\n".len()..]),
+    const MARKER: &str = "\n#per_volume\n";
+    match source.find(MARKER) {
+        Some(i) => (&source[..i + 1], &source[i + MARKER.len()..]),
         None => (source, ""),
     }
 }

@@ -85,7 +85,7 @@ impl ViewerApp {
         for f in files {
             match load_volume(&f) {
                 Ok(mut v) => {
-                    v.name = lumivol_core::load::volume_name(&f);
+                    v.name = lumivol_core::decode::volume_name(&f);
                     self.state.add_volume(Arc::new(v));
                     if let Some(last) = self.state.scene.volumes.last_mut() {
                         last.source = Some(f.clone());
