@@ -15,6 +15,7 @@
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
+use lumivol_core::clip::ClipPlane;
 use lumivol_core::compare::compare;
 use lumivol_core::demo::{demo_scene, marschner_lobb_volume, shell_volume};
 use lumivol_core::march::{Method, render};
@@ -85,11 +86,21 @@ fn scenes() -> Vec<(&'static str, Scene)> {
         sv.window = window;
         Scene::with_auto_camera(vec![sv])
     };
+    // Two oblique planes through the pair; the shell stays whole.
+    let mut clipped = pair.clone();
+    let (lo, hi) = clipped.world_bounds().unwrap();
+    let c = 0.5 * (lo + hi);
+    clipped.clip_planes = vec![
+        ClipPlane::new(c, Vec3::new(1.0, -0.4, 0.3)),
+        ClipPlane::new(c + Vec3::Z * 5.0, Vec3::new(0.2, 0.3, -1.0)),
+    ];
+    clipped.volumes[1].clipped = false;
     let i16_scene = sixteen("ml-i16", true, [-100.0, 1400.0]);
     let u16_scene = sixteen("ml-u16", false, [18000.0, 48000.0]);
     vec![
         ("one volume", one),
         ("pair (spacings, flipped x)", pair),
+        ("pair, clipped", clipped),
         ("nested", nested),
         ("disjoint", disjoint),
         ("i16 with negative values", i16_scene),

@@ -38,10 +38,14 @@ struct Scene {
     samples_per_pass: u32,
     // The largest albedo any visible volume's TF gives (where L2's shadow ray stops).
     max_albedo: f32,
-    _pad1: u32,
+    // Bit i set: the clip planes cut volume slot i.
+    clip_mask: u32,
     _pad2: u32,
     // xyz: offset in units of the scatter radius; w: distance falloff.
     pattern: array<vec4f, 15>,
+    // Plane equations (unit normal, -normal·point): kept where dot(plane, (x, 1)) >= 0.
+    // Unused planes are (0, 0, 0, 1).
+    clip_planes: array<vec4f, MAX_CLIP_PLANES>,
 }
 
 struct Volume {

@@ -69,7 +69,7 @@ fn empty_distance_SLOT(x: vec3f, dir: vec3f) -> f32 {
 
 fn volume_extinction_SLOT(x: vec3f) -> f32 {
     let p = to_index_SLOT(x);
-    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 {
+    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
         return 0.0;
     }
     return classify_SLOT(sample_s_SLOT(p)).sigma;
@@ -78,7 +78,7 @@ fn volume_extinction_SLOT(x: vec3f) -> f32 {
 // (extinction × albedo, extinction), per mm.
 fn volume_scattering_SLOT(x: vec3f) -> vec4f {
     let p = to_index_SLOT(x);
-    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 {
+    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
         return vec4f(0.0);
     }
     let m = classify_SLOT(sample_s_SLOT(p));

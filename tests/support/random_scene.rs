@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use glam::{Mat4, Quat, Vec3};
 use lumivol_core::camera::Camera;
+use lumivol_core::clip::ClipPlane;
 use lumivol_core::transfer::{ControlPoint, TransferFunction};
 use lumivol_core::volume::{VolumeData, Voxels};
 use lumivol_core::{Scene, SceneVolume};
@@ -37,6 +38,9 @@ pub struct SceneSpec {
     pub light: [f32; 3],
     pub g: f32,
     pub steps_per_extent: f32,
+    /// A clip plane: its normal and its offset from the scene's centre (fraction of the
+    /// diagonal); it cuts the volumes whose seed is even.
+    pub clip: Option<([f32; 3], f32)>,
 }
 
 fn unit() -> impl Strategy<Value = f32> {
@@ -89,15 +93,17 @@ pub fn scene_spec_up_to(max_volumes: usize) -> impl Strategy<Value = SceneSpec> 
         prop::array::uniform3(-1.0f32..1.0),
         -1.0f32..=1.0,
         8.0f32..60.0,
+        prop::option::of((prop::array::uniform3(-1.0f32..1.0), -0.3f32..0.3)),
     )
         .prop_map(
-            |(volumes, view_dir, distance, light, g, steps_per_extent)| SceneSpec {
+            |(volumes, view_dir, distance, light, g, steps_per_extent, clip)| SceneSpec {
                 volumes,
                 view_dir,
                 distance,
                 light,
                 g,
                 steps_per_extent,
+                clip,
             },
         )
 }
@@ -180,6 +186,7 @@ pub fn build(spec: &SceneSpec) -> Scene {
             let mut sv = SceneVolume::new(Arc::new(build_volume(i, v, scale)), tf);
             sv.window = [0.0, 1.0];
             sv.density_scale = v.density;
+            sv.clipped = v.seed % 2 == 0;
             sv
         })
         .collect();
@@ -203,6 +210,10 @@ pub fn build(spec: &SceneSpec) -> Scene {
     scene.settings.shadow_step_mm = 2.0 * scene.settings.step_mm;
     scene.settings.scatter_radius_mm = extent / 20.0;
     scene.settings.surface_gradient = 10.0 / extent;
+    if let Some((n, offset)) = spec.clip {
+        let n = Vec3::from(n).try_normalize().unwrap_or(Vec3::X);
+        scene.clip_planes = vec![ClipPlane::new(centre + offset * extent * n, n)];
+    }
     scene
 }
 

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use anyhow::{Result, bail};
 use clap::Args;
 use lumivol_core::demo::{DEMOS, demo_scene};
+use lumivol_core::clip::ClipPlane;
 use lumivol_core::load::load_volume;
 use lumivol_core::scene_file::load_scene;
 use lumivol_core::{Scene, SceneVolume};
@@ -18,12 +19,24 @@ pub struct SceneArgs {
     /// A built-in scene instead of files: pair (default when nothing is given), mni.
     #[arg(long, value_name = "NAME")]
     pub demo: Option<String>,
+    /// A clip plane through world point (px,py,pz) mm keeping the side its normal
+    /// (nx,ny,nz) points to; repeatable (at most 4 in all), added to the scene's own.
+    /// It cuts every volume except those a scene file marks "clipped": false.
+    #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ", value_parser = ClipPlane::parse, allow_hyphen_values = true)]
+    pub clip: Vec<ClipPlane>,
 }
 
 impl SceneArgs {
     /// Builds the scene. Volume files get a preset chosen from their value range and a
     /// camera that frames them all.
     pub fn scene(&self) -> Result<Scene> {
+        let mut scene = self.unclipped_scene()?;
+        scene.clip_planes.extend_from_slice(&self.clip);
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    fn unclipped_scene(&self) -> Result<Scene> {
         let is_scene_file = |p: &PathBuf| {
             let n = p.to_string_lossy().to_ascii_lowercase();
             n.ends_with(".json") && !n.ends_with(".raw.json")

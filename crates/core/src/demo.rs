@@ -1,10 +1,12 @@
 //! Built-in scenes that need no files.
 //!
-//! - `pair` (the default): a Marschner–Lobb field and an ellipsoidal shell, two
-//!   procedural volumes with different spacings, a rotation, one flipped axis and an
-//!   offset, intersecting in world space.
-//! - `mni`: the MNI152 T1 template and the FA map in MNI space (shipped in `assets/mni`
-//!   and compiled into the binary), the paper's MRI + DTI case.
+//! - `mni` (the default): the MNI152 T1 template and the FA map in MNI space (shipped
+//!   in `assets/mni` and compiled into the binary), the paper's MRI + DTI case: a clip
+//!   plane opens the T1's near half so that the FA's white-matter tracts show inside
+//!   it, as in the poster's Figure 2.
+//! - `pair`: a Marschner–Lobb field and an ellipsoidal shell, two procedural volumes
+//!   with different spacings, a rotation, one flipped axis and an offset, intersecting
+//!   in world space.
 
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -17,7 +19,7 @@ use crate::transfer::{ControlPoint, TransferFunction};
 use crate::volume::{VolumeData, Voxels};
 
 /// The names [`demo_scene`] knows; the first is the default.
-pub const DEMOS: &[&str] = &["pair", "mni"];
+pub const DEMOS: &[&str] = &["mni", "pair"];
 
 /// The built-in scene `name`.
 pub fn demo_scene(name: &str) -> Result<Scene> {
@@ -138,14 +140,24 @@ fn mni_scene() -> Result<Scene> {
     };
     let t1 = load("assets/mni/t1.nii.gz", T1_GZ)?;
     let fa = load("assets/mni/fa.nii.gz", FA_GZ)?;
-    let mut a = SceneVolume::new(t1, TransferFunction::preset("mri-t1")?);
+    // The T1's window comes from its histogram (`mri-t1` over [min, 99.5th
+    // percentile]): its brain lies at 120–240 of the u8 range, so grey and white matter
+    // differ in opacity and colour instead of both saturating.
+    let mut a = SceneVolume::new_auto(t1);
     a.name = "mni-t1".into();
-    a.window = [0.0, 110.0];
     let mut b = SceneVolume::new(fa, TransferFunction::preset("fa")?);
     b.name = "mni-fa".into();
-    b.window = [0.0, 1.0];
+    // FA below 0.3 (grey matter, CSF) stays clear: the tracts show, not a haze.
+    b.window = [0.3, 1.0];
+    b.clipped = false;
     let mut scene = Scene::with_auto_camera(vec![a, b]);
     scene.light.direction = [0.3, -0.6, 0.75];
+    // Closer than the boxes' framing, whose corners are empty; from behind, left, above.
+    let centre = Vec3::new(0.0, -18.0, 18.0);
+    let dir = Vec3::new(0.35, -1.0, 0.3).normalize();
+    scene.camera = crate::camera::Camera::looking_at(centre, dir, 400.0, 30.0);
+    // Through the brain's centre, facing away from the camera: the T1's near half goes.
+    scene.clip_planes = vec![crate::clip::ClipPlane::new(centre, -dir)];
     Ok(scene)
 }
 

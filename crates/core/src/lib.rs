@@ -11,6 +11,7 @@
 //! without them.
 
 pub mod camera;
+pub mod clip;
 pub mod compare;
 #[cfg(feature = "io")]
 pub mod decode;

@@ -1,9 +1,10 @@
 //! A scene made ready to render: matrices inverted, transfer functions baked, majorant
 //! grids built. This is exactly what the GPU renderer uploads as uniforms and tables.
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 
 use crate::camera::CameraFrame;
+use crate::clip::keeps;
 use crate::majorant::MajorantGrid;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
@@ -30,6 +31,9 @@ pub struct PreparedVolume<'a> {
     /// A conservative per-brick bound of extinction, for empty-space skipping and delta
     /// tracking.
     pub majorant: MajorantGrid,
+    /// The clip planes' equations ([`crate::clip::ClipPlane::equation`]) that cut this
+    /// volume: the scene's when it is `clipped`, none otherwise.
+    pub clip: Vec<Vec4>,
 }
 
 /// A scene ready to render.
@@ -53,6 +57,7 @@ pub struct PreparedScene<'a> {
 impl<'a> PreparedScene<'a> {
     /// Prepares every visible volume of `scene`.
     pub fn new(scene: &'a Scene) -> Self {
+        let planes: Vec<Vec4> = scene.clip_planes.iter().map(|p| p.equation()).collect();
         let volumes = scene
             .volumes
             .iter()
@@ -79,6 +84,7 @@ impl<'a> PreparedScene<'a> {
                     lut,
                     density: v.density_scale,
                     majorant,
+                    clip: if v.clipped { planes.clone() } else { Vec::new() },
                 }
             })
             .collect();
@@ -99,6 +105,12 @@ impl PreparedVolume<'_> {
     #[inline]
     pub fn to_index(&self, x: Vec3) -> Vec3 {
         self.index_from_world.transform_point3(x)
+    }
+
+    /// Whether this volume's matter at world point `x` survives its clip planes.
+    #[inline]
+    pub fn keeps(&self, x: Vec3) -> bool {
+        keeps(&self.clip, x)
     }
 
     /// The windowed value `s ∈ [0,1]` at index coordinates `p` (post-interpolative:

@@ -25,11 +25,13 @@ pub struct VolumeSample {
 }
 
 /// Samples volume `vol` at world point `x`: `None` outside its box, in an empty brick,
-/// or where its extinction is zero (nothing to shade).
+/// on the removed side of its clip planes, or where its extinction is zero (nothing to
+/// shade).
 #[inline]
 pub fn sample_volume(vol: &PreparedVolume, x: Vec3, surface_gradient: f32) -> Option<VolumeSample> {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 {
+    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x)
+    {
         return None;
     }
     let material = classify(&vol.lut, vol.sample_s(p), vol.density);

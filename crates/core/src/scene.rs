@@ -7,6 +7,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use crate::camera::Camera;
+use crate::clip::{ClipPlane, validate_planes};
 use crate::error::{Error, Result};
 use crate::light::Light;
 use crate::settings::RenderSettings;
@@ -30,6 +31,9 @@ pub struct SceneVolume {
     pub visible: bool,
     /// The file it was loaded from, if any (a scene can only be saved with one).
     pub source: Option<std::path::PathBuf>,
+    /// Whether the scene's clip planes cut this volume (default true), so that one
+    /// volume can be opened while another stays whole.
+    pub clipped: bool,
 }
 
 /// How a volume that arrives without a transfer function is shown, chosen from its
@@ -56,6 +60,7 @@ impl SceneVolume {
             density_scale: 1.0,
             visible: true,
             source: None,
+            clipped: true,
         }
     }
 
@@ -168,6 +173,9 @@ pub struct Scene {
     pub light: Light,
     /// Step lengths and other quality settings.
     pub settings: RenderSettings,
+    /// Half-spaces that keep matter of the volumes marked `clipped` (at most
+    /// [`crate::clip::MAX_CLIP_PLANES`]).
+    pub clip_planes: Vec<ClipPlane>,
 }
 
 impl Scene {
@@ -179,6 +187,7 @@ impl Scene {
             camera: Camera::looking_at(Vec3::ZERO, Vec3::Z, 100.0, 30.0),
             light: Light::default(),
             settings: RenderSettings::default(),
+            clip_planes: Vec::new(),
         };
         scene.frame_all();
         scene
@@ -226,6 +235,7 @@ impl Scene {
         self.camera.validate()?;
         self.light.validate()?;
         self.settings.validate()?;
+        validate_planes(&self.clip_planes)?;
         self.check_samples_per_ray()
     }
 

@@ -12,9 +12,12 @@
 //!   ],
 //!   "camera": { "position": [300, -400, 200], "target": [0, -18, 18] },
 //!   "light": { "direction": [0.4, 0.8, 0.6], "irradiance": [3, 3, 3] },
-//!   "settings": { "step_mm": 0.5 }
+//!   "settings": { "step_mm": 0.5 },
+//!   "clip_planes": [ { "point": [0, -18, 18], "normal": [0, 1, 0] } ]
 //! }
 //! ```
+//! Clip planes keep matter where `(p − point)·normal ≥ 0` (world mm); they cut every
+//! volume except those with `"clipped": false`.
 //! Everything but `volumes[].path` is optional: a missing window, transfer function or
 //! camera is chosen as for volumes given on the command line.
 
@@ -24,6 +27,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::camera::Camera;
+use crate::clip::{ClipPlane, validate_planes};
 use crate::decode::volume_name;
 use crate::error::{Error, Result};
 use crate::light::Light;
@@ -63,6 +67,9 @@ pub struct VolumeSpec {
     /// Whether it is drawn (default true).
     #[serde(default = "yes")]
     pub visible: bool,
+    /// Whether the clip planes cut it (default true).
+    #[serde(default = "yes")]
+    pub clipped: bool,
 }
 
 fn one() -> f32 {
@@ -87,6 +94,9 @@ pub struct SceneFile {
     /// Quality settings; defaults when absent.
     #[serde(default)]
     pub settings: RenderSettings,
+    /// Clip planes (world mm), at most [`crate::clip::MAX_CLIP_PLANES`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub clip_planes: Vec<ClipPlane>,
 }
 
 /// Reads, loads and validates a scene file. Syntax and type errors give the line and
@@ -105,6 +115,7 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
     }
     scene.light = file.light;
     scene.settings = file.settings;
+    scene.clip_planes = file.clip_planes;
     scene.validate().map_err(|e| e.in_file(path, ""))?;
     Ok(scene)
 }
@@ -148,6 +159,7 @@ pub fn check_scene_text(path: &Path, text: &str) -> Result<SceneFile> {
     }
     file.light.validate().map_err(|e| e.in_file(path, ""))?;
     file.settings.validate().map_err(|e| e.in_file(path, ""))?;
+    validate_planes(&file.clip_planes).map_err(|e| e.in_file(path, ""))?;
     Ok(file)
 }
 
@@ -169,6 +181,7 @@ fn load_spec(path: &Path, base: &Path, i: usize, spec: &VolumeSpec) -> Result<Sc
     }
     v.density_scale = spec.density_scale;
     v.visible = spec.visible;
+    v.clipped = spec.clipped;
     v.source = Some(file);
     v.validate(i).map_err(|e| e.in_file(path, ""))?;
     Ok(v)
@@ -201,6 +214,7 @@ pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
             transfer_function: Some(TfSpec::Points(v.transfer_function.clone())),
             density_scale: v.density_scale,
             visible: v.visible,
+            clipped: v.clipped,
         });
     }
     let file = SceneFile {
@@ -208,6 +222,7 @@ pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
         camera: Some(scene.camera),
         light: scene.light,
         settings: scene.settings,
+        clip_planes: scene.clip_planes.clone(),
     };
     let text = serde_json::to_string_pretty(&file)
         .map_err(|e| Error::format(path, "scene", e.to_string()))?;

@@ -3,6 +3,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use lumivol_core::Scene;
+use lumivol_core::clip::{ClipPlane, MAX_CLIP_PLANES};
 use lumivol_core::l2_paper::scatter_pattern;
 use lumivol_core::prepared::PreparedVolume;
 use lumivol_core::transfer::LUT_SIZE;
@@ -41,10 +42,17 @@ pub struct SceneUniform {
     pub samples_per_pass: u32,
     /// [`Scene::max_albedo`]: where L2's shadow ray stops (`l2::ms_tau_stop`).
     pub max_albedo: f32,
-    pub _pad: [u32; 2],
+    /// Bit `i` set: the clip planes cut the volume in slot `i`.
+    pub clip_mask: u32,
+    pub _pad: u32,
     /// Offset (units of the scatter radius) and falloff of each pattern point.
     pub pattern: [[f32; 4]; 15],
+    /// The clip planes' equations ([`ClipPlane::equation`]); unused ones `(0, 0, 0, 1)`.
+    pub clip_planes: [[f32; 4]; MAX_CLIP_PLANES],
 }
+
+// `shaders/common/clip.wgsl` tests the planes unrolled, four of them.
+const _: () = assert!(MAX_CLIP_PLANES == 4);
 
 /// One volume slot.
 #[repr(C)]
@@ -109,10 +117,30 @@ impl SceneUniform {
             empty_space_skipping: s.empty_space_skipping as u32,
             samples_per_pass: u32::MAX,
             max_albedo: scene.max_albedo(),
-            _pad: [0; 2],
+            clip_mask: clip_mask(scene),
+            _pad: 0,
             pattern,
+            clip_planes: clip_planes(&scene.clip_planes),
         }
     }
+}
+
+/// Bit `i` set where visible volume `i` (its slot) is cut by the clip planes.
+fn clip_mask(scene: &Scene) -> u32 {
+    let visible = scene.volumes.iter().filter(|v| v.visible);
+    visible
+        .enumerate()
+        .filter(|(_, v)| v.clipped)
+        .fold(0, |m, (i, _)| m | 1 << i)
+}
+
+/// The planes' equations, padded with planes that keep everything.
+fn clip_planes(planes: &[ClipPlane]) -> [[f32; 4]; MAX_CLIP_PLANES] {
+    let mut out = [[0.0, 0.0, 0.0, 1.0]; MAX_CLIP_PLANES];
+    for (o, p) in out.iter_mut().zip(planes) {
+        *o = p.equation().to_array();
+    }
+    out
 }
 
 impl VolumeUniform {
@@ -201,7 +229,7 @@ mod tests {
                 height, cam_up, volume_count, light_dir, step_mm, irradiance, shadow_step_mm,
                 ambient, hg_g, seed, early_termination, max_scatter_samples,
                 scatter_radius_mm, surface_gradient, specular, shininess,
-                empty_space_skipping, samples_per_pass, max_albedo, pattern),
+                empty_space_skipping, samples_per_pass, max_albedo, clip_mask, pattern, clip_planes),
         );
         assert_layout(
             "Volume",

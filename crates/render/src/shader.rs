@@ -81,6 +81,7 @@ pub const COMMON_MODULES: &[&str] = &[
     "shadow",
     "volume",
     "prepared",
+    "clip",
     "transfer",
     "majorant",
     "gradient",
@@ -104,6 +105,7 @@ pub fn module_source(name: &str) -> Option<&'static str> {
         "shadow" => include_str!("../../../shaders/common/shadow.wgsl"),
         "volume" => include_str!("../../../shaders/common/volume.wgsl"),
         "prepared" => include_str!("../../../shaders/common/prepared.wgsl"),
+        "clip" => include_str!("../../../shaders/common/clip.wgsl"),
         "transfer" => include_str!("../../../shaders/common/transfer.wgsl"),
         "majorant" => include_str!("../../../shaders/common/majorant.wgsl"),
         "gradient" => include_str!("../../../shaders/common/gradient.wgsl"),
@@ -121,6 +123,7 @@ pub fn constants(method: Method) -> String {
     let u = |name: &str, v: u32| format!("const {name}: u32 = {v}u;\n");
     let mut s = String::from("// Generated from lumivol-core's constants.\n");
     s += &u("MAX_VOLUMES", crate::gpu_types::MAX_VOLUMES as u32);
+    s += &u("MAX_CLIP_PLANES", lumivol_core::clip::MAX_CLIP_PLANES as u32);
     s += &u("LUT_SIZE", lumivol_core::transfer::LUT_SIZE as u32);
     s += &u(
         "MAX_SCATTER_SAMPLES",
