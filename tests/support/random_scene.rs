@@ -39,7 +39,7 @@ pub struct SceneSpec {
     pub g: f32,
     pub steps_per_extent: f32,
     /// A clip plane: its normal and its offset from the scene's centre (fraction of the
-    /// diagonal); it cuts the volumes whose seed is even.
+    /// diagonal), in about a third of the scenes; it cuts the volumes whose seed is even.
     pub clip: Option<([f32; 3], f32)>,
 }
 
@@ -93,7 +93,7 @@ pub fn scene_spec_up_to(max_volumes: usize) -> impl Strategy<Value = SceneSpec> 
         prop::array::uniform3(-1.0f32..1.0),
         -1.0f32..=1.0,
         8.0f32..60.0,
-        prop::option::of((prop::array::uniform3(-1.0f32..1.0), -0.3f32..0.3)),
+        prop::option::weighted(0.3, (prop::array::uniform3(-1.0f32..1.0), -0.3f32..0.3)),
     )
         .prop_map(
             |(volumes, view_dir, distance, light, g, steps_per_extent, clip)| SceneSpec {

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use lumivol_core::demo::{DEMOS, demo_scene};
 use lumivol_core::clip::ClipPlane;
+use lumivol_core::demo::{DEMOS, demo_scene};
 use lumivol_core::load::load_volume;
 use lumivol_core::scene_file::load_scene;
 use lumivol_core::{Scene, SceneVolume};

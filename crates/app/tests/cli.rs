@@ -151,6 +151,21 @@ fn bad_input_exits_1_with_a_message() {
         "--size",
     );
     assert_user_error(&lumivol(&["render", "--method", "l3", "--out", out]), "l3");
+    let pair = |extra: &[&str]| {
+        let mut a = vec!["render", "--demo", "pair", "--size", "8x6", "--out", out];
+        a.extend_from_slice(extra);
+        lumivol(&a)
+    };
+    assert_user_error(&pair(&["--clip", "0,0,0,0,0,0"]), "clip_planes[0].normal");
+    assert_user_error(&pair(&["--clip", "0,0,NaN,0,0,1"]), "clip_planes[0].point");
+    assert_user_error(&pair(&["--clip", "1,2,3"]), "six numbers");
+    let five: Vec<&str> = ["--clip", "0,0,0,0,0,1"].repeat(5);
+    assert_user_error(&pair(&five), "at most 4 clip planes");
+    let clipped = d.join("clipped.png");
+    let mut a = vec!["render", "--demo", "pair", "--size", "8x6"];
+    a.extend(["--clip", "-1e4,0,0,-1,0,0", "--clip", "0,0,0,0,0,1"]);
+    let o = lumivol(&[&a[..], &["--out", clipped.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let broken = d.join("broken.nii.gz");
     std::fs::write(&broken, b"\x1f\x8b\x08\x00garbage").unwrap();
     assert_user_error(

@@ -139,7 +139,12 @@ mod tests {
         let p = ClipPlane::parse("-1, 0, 2.5, 0, 0, -1").unwrap();
         assert_eq!(p.point, [-1.0, 0.0, 2.5]);
         let five = vec![p; MAX_CLIP_PLANES + 1];
-        assert!(validate_planes(&five).unwrap_err().to_string().contains("clip_planes"));
+        assert!(
+            validate_planes(&five)
+                .unwrap_err()
+                .to_string()
+                .contains("clip_planes")
+        );
         assert!(validate_planes(&five[..MAX_CLIP_PLANES]).is_ok());
     }
 }

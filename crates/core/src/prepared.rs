@@ -84,7 +84,11 @@ impl<'a> PreparedScene<'a> {
                     lut,
                     density: v.density_scale,
                     majorant,
-                    clip: if v.clipped { planes.clone() } else { Vec::new() },
+                    clip: if v.clipped {
+                        planes.clone()
+                    } else {
+                        Vec::new()
+                    },
                 }
             })
             .collect();

@@ -30,8 +30,7 @@ pub struct VolumeSample {
 #[inline]
 pub fn sample_volume(vol: &PreparedVolume, x: Vec3, surface_gradient: f32) -> Option<VolumeSample> {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x)
-    {
+    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
         return None;
     }
     let material = classify(&vol.lut, vol.sample_s(p), vol.density);

@@ -69,8 +69,7 @@ pub fn last_exit(scene: &PreparedScene, ray: &Ray) -> f32 {
 #[inline]
 pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x)
-    {
+    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
         return 0.0;
     }
     classify(&vol.lut, vol.sample_s(p), vol.density).sigma
@@ -81,8 +80,7 @@ pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
 #[inline]
 pub fn volume_scattering(vol: &PreparedVolume, x: Vec3) -> (Vec3, f32) {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x)
-    {
+    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
         return (Vec3::ZERO, 0.0);
     }
     let m = classify(&vol.lut, vol.sample_s(p), vol.density);

@@ -34,12 +34,22 @@ fn planes_beyond_the_scene_keep_all_or_nothing() {
     none.clip_planes = vec![ClipPlane::new(lo - 1.0, Vec3::new(-1.0, -0.5, -0.2))];
     for &m in Method::ALL {
         let (a, b) = (cpu(&scene, m, 48, 32), cpu(&all, m, 48, 32));
-        assert!(a.pixels == b.pixels, "{}: a plane outside changed it", m.name());
+        assert!(
+            a.pixels == b.pixels,
+            "{}: a plane outside changed it",
+            m.name()
+        );
         assert!(rms(&a) > 0.01, "{}: the scene has signal", m.name());
         let empty = cpu(&none, m, 48, 32);
         assert!(empty.pixels.iter().all(|p| p[3] == 0.0), "{}", m.name());
     }
-    assert!(path(&none, 4, 48, 32).mean.pixels.iter().all(|p| p[3] == 0.0));
+    assert!(
+        path(&none, 4, 48, 32)
+            .mean
+            .pixels
+            .iter()
+            .all(|p| p[3] == 0.0)
+    );
 }
 
 /// Two balls in one volume, one between the light and the other. A plane between them

@@ -93,6 +93,19 @@ fn errors_name_file_line_column_and_field() {
             vec!["settings.json", "settings.max_scatter_samples"],
         ),
         (
+            "clip.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz" } ],
+                 "clip_planes": [ { "point": [0, 0, 0], "normal": [0, 0, 1] },
+                                  { "point": [0, 0, 0], "normal": [0, 0, 0] } ] }"#,
+            vec!["clip.json", "clip_planes[1].normal"],
+        ),
+        (
+            "clip_field.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz" } ],
+                 "clip_planes": [ { "point": [0, 0, 0], "normal": [0, 0, 1], "offset": 2 } ] }"#,
+            vec!["clip_field.json", "offset"],
+        ),
+        (
             "empty.json",
             r#"{ "volumes": [] }"#,
             vec!["empty.json", "volumes"],
@@ -118,12 +131,17 @@ fn save_then_load_round_trips() {
     let mut s = load_scene(&p).unwrap();
     s.volumes[0].window = [3.0, 90.0];
     s.volumes[0].density_scale = 2.5;
+    s.volumes[0].clipped = false;
     s.settings.step_mm = 0.3;
+    let plane = lumivol_core::clip::ClipPlane::parse("1,2,3,0,-1,0.5").unwrap();
+    s.clip_planes = vec![plane];
     let out = dir.join("saved.json");
     save_scene(&s, &out).unwrap();
     let back = load_scene(&out).unwrap();
     assert_eq!(back.volumes[0].window, [3.0, 90.0]);
     assert_eq!(back.volumes[0].density_scale, 2.5);
+    assert!(!back.volumes[0].clipped);
+    assert_eq!(back.clip_planes, vec![plane]);
     assert_eq!(
         back.volumes[0].transfer_function,
         s.volumes[0].transfer_function

@@ -123,7 +123,10 @@ pub fn constants(method: Method) -> String {
     let u = |name: &str, v: u32| format!("const {name}: u32 = {v}u;\n");
     let mut s = String::from("// Generated from lumivol-core's constants.\n");
     s += &u("MAX_VOLUMES", crate::gpu_types::MAX_VOLUMES as u32);
-    s += &u("MAX_CLIP_PLANES", lumivol_core::clip::MAX_CLIP_PLANES as u32);
+    s += &u(
+        "MAX_CLIP_PLANES",
+        lumivol_core::clip::MAX_CLIP_PLANES as u32,
+    );
     s += &u("LUT_SIZE", lumivol_core::transfer::LUT_SIZE as u32);
     s += &u(
         "MAX_SCATTER_SAMPLES",

@@ -11,6 +11,7 @@ use lumivol_core::load::load_volume;
 use lumivol_core::scene_file::{load_scene, save_scene};
 use lumivol_render::{FrameTimer, RenderTarget, Renderer};
 
+use super::clip_panel::draw_outlines;
 use super::panels::{PanelActions, controls, light_from_disc};
 use super::state::ViewerState;
 use super::tf_editor::{EditorMemory, histogram};
@@ -415,6 +416,7 @@ impl eframe::App for ViewerApp {
                     let img = egui::Image::from_texture(egui::load::SizedTexture::new(t.id, avail))
                         .sense(egui::Sense::click_and_drag());
                     let resp = ui.add(img);
+                    draw_outlines(ui.painter(), resp.rect, &self.state);
                     self.viewport_input(ui, &resp);
                 }
             });

@@ -1,6 +1,7 @@
 //! `lumivol view`: the egui viewer on one wgpu device shared with `lumivol-render`.
 
 mod app;
+mod clip_panel;
 mod panels;
 mod state;
 mod tf_editor;

@@ -1,10 +1,11 @@
-//! The control panel: method and quality, light, and the volume list with each
-//! volume's window, preset, density and transfer function.
+//! The control panel: method and quality, light, clip planes, and the volume list with
+//! each volume's window, preset, density, clipping and transfer function.
 
 use eframe::egui;
 use glam::Vec3;
 use lumivol_core::Method;
 
+use super::clip_panel::clip_planes;
 use super::state::{ViewerState, presets};
 use super::tf_editor::{EditorMemory, tf_editor};
 
@@ -30,6 +31,8 @@ pub fn controls(
         method_and_quality(ui, state);
         ui.separator();
         light(ui, state);
+        ui.separator();
+        clip_planes(ui, state);
         ui.separator();
         ui.horizontal_wrapped(|ui| {
             act.open_files = ui.button("Add volumes…").clicked();
@@ -231,6 +234,14 @@ fn volume_details(ui: &mut egui::Ui, state: &mut ViewerState, i: usize) {
     if let Some(p) = preset {
         state.set_preset(i, p);
     }
+    let mut clipped = state.scene.volumes[i].clipped;
+    if ui
+        .checkbox(&mut clipped, "clipped")
+        .on_hover_text("the clip planes cut this volume")
+        .changed()
+    {
+        state.set_clipped(i, clipped);
+    }
     if changed {
         state.touch();
     }
@@ -298,6 +309,27 @@ mod tests {
         let tf = &h.state().state.scene.volumes[0].transfer_function;
         assert_eq!(tf.points.len(), n + 1, "a point was added");
         tf.validate().unwrap();
+    }
+
+    #[test]
+    fn the_clip_buttons_add_flip_and_remove_planes() {
+        let mut h = harness();
+        h.run();
+        h.get_by_label("Add clip plane").click();
+        h.run();
+        assert_eq!(h.state().state.scene.clip_planes.len(), 1);
+        let n = h.state().state.scene.clip_planes[0].normal;
+        h.get_by_label("flip").click();
+        h.run();
+        let flipped = h.state().state.scene.clip_planes[0].normal;
+        assert!(n.iter().zip(flipped).all(|(a, b)| (a + b).abs() < 1e-6));
+        h.get_by_label("clipped").click();
+        h.run();
+        assert!(!h.state().state.scene.volumes[0].clipped);
+        h.get_by_label("remove plane").click();
+        h.run();
+        assert!(h.state().state.scene.clip_planes.is_empty());
+        assert!(h.state().state.dirty);
     }
 
     #[test]
