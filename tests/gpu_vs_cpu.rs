@@ -23,7 +23,7 @@ use lumivol_core::prepared::PreparedScene;
 use lumivol_core::transfer::TransferFunction;
 use lumivol_core::volume::{VolumeData, Voxels};
 use lumivol_core::{Scene, SceneVolume};
-use lumivol_render::{GpuContext, Renderer};
+use lumivol_render::{GpuContext, RenderTarget, Renderer, read_texture};
 
 const REL_RMSE: f64 = 0.01;
 const MAX_ABS: f64 = 0.05;
@@ -136,6 +136,72 @@ fn gpu_equals_cpu_for_every_method() {
         failures.is_empty(),
         "GPU differs from CPU:\n{}",
         failures.join("\n")
+    );
+}
+
+/// The viewer's 8-bit target holds what the PNG holds: the GPU's exposure, tone map
+/// and sRGB encoding against the CPU's `Image::displayed` and `to_srgb8`, within 1.5
+/// levels on average, for both tone maps (which differ by over 20 levels somewhere).
+#[test]
+fn display_targets_match_the_cpu_tone_map() {
+    use lumivol_core::display::{Display, ToneMap};
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let (w, h) = (96, 64);
+    let tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("display target"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = tex.create_view(&Default::default());
+    let mut cpu_images = Vec::new();
+    for tone_map in [ToneMap::Filmic, ToneMap::Clamp] {
+        let mut scene = demo_scene("pair").unwrap();
+        scene.display = Display {
+            exposure: 1.0,
+            tone_map,
+        };
+        renderer.set_scene(&scene).unwrap();
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        let frame = RenderTarget {
+            view: &view,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            width: w,
+            height: h,
+        };
+        renderer.render(&mut enc, &frame, Method::L1).unwrap();
+        ctx.queue.submit([enc.finish()]);
+        let gpu = read_texture(&ctx.device, &ctx.queue, &tex).unwrap();
+        let cpu_linear = render(&PreparedScene::new(&scene), Method::L1, w, h, &|_| {});
+        let cpu = cpu_linear.displayed(&scene.display).to_srgb8();
+        let gpu_rgb = gpu.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]);
+        let diff: f64 = gpu_rgb
+            .zip(&cpu)
+            .map(|(g, c)| (g as f64 - *c as f64).abs())
+            .sum::<f64>()
+            / cpu.len() as f64;
+        println!("{tone_map:?}: mean |GPU - CPU| {diff:.3} levels");
+        assert!(diff < 1.5, "{tone_map:?}: {diff} levels");
+        cpu_images.push(cpu);
+    }
+    let apart = cpu_images[0]
+        .iter()
+        .zip(&cpu_images[1])
+        .map(|(a, b)| a.abs_diff(*b))
+        .max()
+        .unwrap();
+    assert!(
+        apart > 20,
+        "filmic and clamp differ: {apart} levels at most"
     );
 }
 

@@ -46,6 +46,11 @@ struct Scene {
     // Plane equations (unit normal, -normal·point): kept where dot(plane, (x, 1)) >= 0.
     // Unused planes are (0, 0, 0, 1).
     clip_planes: array<vec4f, MAX_CLIP_PLANES>,
+    // 8-bit targets: radiance × exposure_scale through tone map 0 filmic, 1 clamp.
+    exposure_scale: f32,
+    tone_map: u32,
+    _pad3: u32,
+    _pad4: u32,
 }
 
 struct Volume {

@@ -7,6 +7,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use lumivol_core::clip::ClipPlane;
 use lumivol_core::demo::{DEMOS, demo_scene};
+use lumivol_core::display::ToneMap;
 use lumivol_core::load::load_volume;
 use lumivol_core::scene_file::load_scene;
 use lumivol_core::{Scene, SceneVolume};
@@ -24,6 +25,21 @@ pub struct SceneArgs {
     /// It cuts every volume except those a scene file marks "clipped": false.
     #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ", value_parser = ClipPlane::parse, allow_hyphen_values = true)]
     pub clip: Vec<ClipPlane>,
+    /// Exposure in stops for PNG output and the viewer (radiance × 2^STOPS before the
+    /// tone map; overrides the scene's display.exposure). EXR stays linear.
+    #[arg(long, value_name = "STOPS", allow_hyphen_values = true)]
+    pub exposure: Option<f32>,
+    /// Tone map for PNG output and the viewer: filmic (ACES fit, the default) or clamp.
+    #[arg(long, value_name = "MAP", value_parser = parse_tone_map)]
+    pub tone_map: Option<ToneMap>,
+}
+
+fn parse_tone_map(s: &str) -> std::result::Result<ToneMap, String> {
+    match s {
+        "filmic" => Ok(ToneMap::Filmic),
+        "clamp" => Ok(ToneMap::Clamp),
+        other => Err(format!("unknown tone map {other:?}; use filmic or clamp")),
+    }
 }
 
 impl SceneArgs {
@@ -32,6 +48,12 @@ impl SceneArgs {
     pub fn scene(&self) -> Result<Scene> {
         let mut scene = self.unclipped_scene()?;
         scene.clip_planes.extend_from_slice(&self.clip);
+        if let Some(e) = self.exposure {
+            scene.display.exposure = e;
+        }
+        if let Some(t) = self.tone_map {
+            scene.display.tone_map = t;
+        }
         scene.validate()?;
         Ok(scene)
     }

@@ -74,7 +74,8 @@ pub struct RenderArgs {
     /// Ambient radiance, the same for r, g and b (overrides light.ambient).
     #[arg(long)]
     ambient: Option<f32>,
-    /// Output image: .png (sRGB) or .exr (linear f32 RGBA).
+    /// Output image: .png (sRGB, through the display exposure and tone map) or .exr
+    /// (linear f32 RGBA radiance).
     #[arg(long)]
     out: PathBuf,
     /// Also write the path tracer's per-pixel standard error to this EXR.
@@ -125,7 +126,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         let start = Instant::now();
         let image = renderer.render_image(method, w, h)?;
         let ms = start.elapsed().as_secs_f64() * 1e3;
-        image.save(&args.out)?;
+        image.save_displayed(&args.out, &scene.display)?;
         let line = json!({
             "out": args.out.display().to_string(),
             "method": method.name(),
@@ -158,7 +159,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let ms = start.elapsed().as_secs_f64() * 1e3;
     bar.finish_and_clear();
-    image.save(&args.out)?;
+    image.save_displayed(&args.out, &scene.display)?;
     if let Some(p) = &args.std_err_out {
         match &std_err {
             Some(e) => e.save(p)?,

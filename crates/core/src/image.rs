@@ -27,6 +27,18 @@ impl Image {
         self.pixels[(y * self.width + x) as usize]
     }
 
+    /// The image as a display shows it: each pixel's radiance exposed and tone mapped
+    /// ([`crate::display::tone_map`]) to linear display values in `[0, 1]`; alpha kept.
+    pub fn displayed(&self, d: &crate::display::Display) -> Image {
+        let mut out = self.clone();
+        for p in &mut out.pixels {
+            let v =
+                crate::display::tone_map(glam::Vec3::new(p[0], p[1], p[2]), d.scale(), d.tone_map);
+            p[..3].copy_from_slice(&v.to_array());
+        }
+        out
+    }
+
     /// The sRGB encoding of the image, 8 bits per channel, alpha dropped (the
     /// background is black, so radiance is already composited over it).
     pub fn to_srgb8(&self) -> Vec<u8> {
@@ -182,6 +194,15 @@ mod files {
                     let _ = std::fs::remove_file(&tmp);
                     Err(e)
                 }
+            }
+        }
+
+        /// Writes PNG through `display` (exposure and tone map), or EXR as linear
+        /// radiance (the display settings do not apply), by the extension of `path`.
+        pub fn save_displayed(&self, path: &Path, display: &crate::display::Display) -> Result<()> {
+            match extension(path).as_str() {
+                "png" => self.displayed(display).save(path),
+                _ => self.save(path),
             }
         }
 

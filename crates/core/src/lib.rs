@@ -16,6 +16,7 @@ pub mod compare;
 #[cfg(feature = "io")]
 pub mod decode;
 pub mod demo;
+pub mod display;
 pub mod error;
 #[cfg(feature = "io")]
 #[doc(hidden)]

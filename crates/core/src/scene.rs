@@ -8,6 +8,7 @@ use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::clip::{ClipPlane, validate_planes};
+use crate::display::Display;
 use crate::error::{Error, Result};
 use crate::light::Light;
 use crate::settings::RenderSettings;
@@ -176,6 +177,8 @@ pub struct Scene {
     /// Half-spaces that keep matter of the volumes marked `clipped` (at most
     /// [`crate::clip::MAX_CLIP_PLANES`]).
     pub clip_planes: Vec<ClipPlane>,
+    /// Exposure and tone map of PNG output and the viewer (EXR stays linear).
+    pub display: Display,
 }
 
 impl Scene {
@@ -188,6 +191,7 @@ impl Scene {
             light: Light::default(),
             settings: RenderSettings::default(),
             clip_planes: Vec::new(),
+            display: Display::default(),
         };
         scene.frame_all();
         scene
@@ -236,6 +240,7 @@ impl Scene {
         self.light.validate()?;
         self.settings.validate()?;
         validate_planes(&self.clip_planes)?;
+        self.display.validate()?;
         self.check_samples_per_ray()
     }
 

@@ -13,7 +13,8 @@
 //!   "camera": { "position": [300, -400, 200], "target": [0, -18, 18] },
 //!   "light": { "direction": [0.4, 0.8, 0.6], "irradiance": [3, 3, 3] },
 //!   "settings": { "step_mm": 0.5 },
-//!   "clip_planes": [ { "point": [0, -18, 18], "normal": [0, 1, 0] } ]
+//!   "clip_planes": [ { "point": [0, -18, 18], "normal": [0, 1, 0] } ],
+//!   "display": { "exposure": 0.5, "tone_map": "filmic" }
 //! }
 //! ```
 //! Clip planes keep matter where `(p − point)·normal ≥ 0` (world mm); they cut every
@@ -29,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use crate::camera::Camera;
 use crate::clip::{ClipPlane, validate_planes};
 use crate::decode::volume_name;
+use crate::display::Display;
 use crate::error::{Error, Result};
 use crate::light::Light;
 use crate::load::load_volume;
@@ -97,6 +99,9 @@ pub struct SceneFile {
     /// Clip planes (world mm), at most [`crate::clip::MAX_CLIP_PLANES`].
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub clip_planes: Vec<ClipPlane>,
+    /// Exposure (stops) and tone map of PNG output and the viewer.
+    #[serde(default)]
+    pub display: Display,
 }
 
 /// Reads, loads and validates a scene file. Syntax and type errors give the line and
@@ -116,6 +121,7 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
     scene.light = file.light;
     scene.settings = file.settings;
     scene.clip_planes = file.clip_planes;
+    scene.display = file.display;
     scene.validate().map_err(|e| e.in_file(path, ""))?;
     Ok(scene)
 }
@@ -160,6 +166,7 @@ pub fn check_scene_text(path: &Path, text: &str) -> Result<SceneFile> {
     file.light.validate().map_err(|e| e.in_file(path, ""))?;
     file.settings.validate().map_err(|e| e.in_file(path, ""))?;
     validate_planes(&file.clip_planes).map_err(|e| e.in_file(path, ""))?;
+    file.display.validate().map_err(|e| e.in_file(path, ""))?;
     Ok(file)
 }
 
@@ -223,6 +230,7 @@ pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
         light: scene.light,
         settings: scene.settings,
         clip_planes: scene.clip_planes.clone(),
+        display: scene.display,
     };
     let text = serde_json::to_string_pretty(&file)
         .map_err(|e| Error::format(path, "scene", e.to_string()))?;

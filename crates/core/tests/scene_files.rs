@@ -106,6 +106,16 @@ fn errors_name_file_line_column_and_field() {
             vec!["clip_field.json", "offset"],
         ),
         (
+            "exposure.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz" } ], "display": { "exposure": 1e9 } }"#,
+            vec!["exposure.json", "display.exposure"],
+        ),
+        (
+            "tone.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz" } ], "display": { "tone_map": "aces" } }"#,
+            vec!["tone.json", "aces", "filmic"],
+        ),
+        (
             "empty.json",
             r#"{ "volumes": [] }"#,
             vec!["empty.json", "volumes"],
@@ -135,6 +145,8 @@ fn save_then_load_round_trips() {
     s.settings.step_mm = 0.3;
     let plane = lumivol_core::clip::ClipPlane::parse("1,2,3,0,-1,0.5").unwrap();
     s.clip_planes = vec![plane];
+    s.display.exposure = -0.75;
+    s.display.tone_map = lumivol_core::display::ToneMap::Clamp;
     let out = dir.join("saved.json");
     save_scene(&s, &out).unwrap();
     let back = load_scene(&out).unwrap();
@@ -142,6 +154,7 @@ fn save_then_load_round_trips() {
     assert_eq!(back.volumes[0].density_scale, 2.5);
     assert!(!back.volumes[0].clipped);
     assert_eq!(back.clip_planes, vec![plane]);
+    assert_eq!(back.display, s.display);
     assert_eq!(
         back.volumes[0].transfer_function,
         s.volumes[0].transfer_function

@@ -4,6 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 use lumivol_core::Scene;
 use lumivol_core::clip::{ClipPlane, MAX_CLIP_PLANES};
+use lumivol_core::display::ToneMap;
 use lumivol_core::l2_paper::scatter_pattern;
 use lumivol_core::prepared::PreparedVolume;
 use lumivol_core::transfer::LUT_SIZE;
@@ -49,6 +50,11 @@ pub struct SceneUniform {
     pub pattern: [[f32; 4]; 15],
     /// The clip planes' equations ([`ClipPlane::equation`]); unused ones `(0, 0, 0, 1)`.
     pub clip_planes: [[f32; 4]; MAX_CLIP_PLANES],
+    /// 8-bit targets: radiance × `2^exposure` ([`lumivol_core::display::Display::scale`]) before the tone map.
+    pub exposure_scale: f32,
+    /// 8-bit targets: 0 filmic, 1 clamp ([`ToneMap`]).
+    pub tone_map: u32,
+    pub _pad3: [u32; 2],
 }
 
 // `shaders/common/clip.wgsl` tests the planes unrolled, four of them.
@@ -121,6 +127,12 @@ impl SceneUniform {
             _pad: 0,
             pattern,
             clip_planes: clip_planes(&scene.clip_planes),
+            exposure_scale: scene.display.scale(),
+            tone_map: match scene.display.tone_map {
+                ToneMap::Filmic => 0,
+                ToneMap::Clamp => 1,
+            },
+            _pad3: [0; 2],
         }
     }
 }
@@ -229,7 +241,7 @@ mod tests {
                 height, cam_up, volume_count, light_dir, step_mm, irradiance, shadow_step_mm,
                 ambient, hg_g, seed, early_termination, max_scatter_samples,
                 scatter_radius_mm, surface_gradient, specular, shininess,
-                empty_space_skipping, samples_per_pass, max_albedo, clip_mask, pattern, clip_planes),
+                empty_space_skipping, samples_per_pass, max_albedo, clip_mask, pattern, clip_planes, exposure_scale, tone_map),
         );
         assert_layout(
             "Volume",

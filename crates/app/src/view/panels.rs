@@ -4,6 +4,7 @@
 use eframe::egui;
 use glam::Vec3;
 use lumivol_core::Method;
+use lumivol_core::display::ToneMap;
 
 use super::clip_panel::clip_planes;
 use super::state::{ViewerState, presets};
@@ -142,6 +143,31 @@ fn light(ui: &mut egui::Ui, state: &mut ViewerState) {
         .changed()
     {
         state.scene.light.ambient = [a; 3];
+        state.touch();
+    }
+    display(ui, state);
+}
+
+/// Exposure and tone map of the view (and of PNG screenshots of it).
+fn display(ui: &mut egui::Ui, state: &mut ViewerState) {
+    let d = &mut state.scene.display;
+    let mut changed = ui
+        .add(egui::Slider::new(&mut d.exposure, -4.0..=4.0).text("exposure (stops)"))
+        .changed();
+    let mut filmic = d.tone_map == ToneMap::Filmic;
+    if ui
+        .checkbox(&mut filmic, "filmic tone map")
+        .on_hover_text("ACES fit; off: clamp to white")
+        .changed()
+    {
+        d.tone_map = if filmic {
+            ToneMap::Filmic
+        } else {
+            ToneMap::Clamp
+        };
+        changed = true;
+    }
+    if changed {
         state.touch();
     }
 }
@@ -326,6 +352,9 @@ mod tests {
         h.get_by_label("clipped").click();
         h.run();
         assert!(!h.state().state.scene.volumes[0].clipped);
+        h.get_by_label("filmic tone map").click();
+        h.run();
+        assert_eq!(h.state().state.scene.display.tone_map, ToneMap::Clamp);
         h.get_by_label("remove plane").click();
         h.run();
         assert!(h.state().state.scene.clip_planes.is_empty());
