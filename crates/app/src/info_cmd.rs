@@ -9,7 +9,7 @@ use serde_json::json;
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// Volume files (.nii, .nii.gz, .raw with a sidecar, or the sidecar .json).
+    /// Volume files (.nii, .nii.gz, .nrrd, .nhdr, .raw with a sidecar, or the sidecar .json).
     #[arg(required = true)]
     files: Vec<PathBuf>,
 }

@@ -15,7 +15,7 @@ use lumivol_core::{Scene, SceneVolume};
 /// The scene arguments shared by `render` (and later `bench` and `view`).
 #[derive(Args, Debug, Default)]
 pub struct SceneArgs {
-    /// A scene file (.json), or volume files (.nii, .nii.gz, .raw with a sidecar).
+    /// A scene file (.json), or volume files (.nii, .nii.gz, .nrrd, .nhdr, .raw with a sidecar).
     pub inputs: Vec<PathBuf>,
     /// A built-in scene instead of files: pair (default when nothing is given), mni.
     #[arg(long, value_name = "NAME")]

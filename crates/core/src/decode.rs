@@ -117,7 +117,15 @@ pub fn volume_name(path: &Path) -> String {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    for ext in [".nii.gz", ".nii", ".raw.json", ".json", ".raw"] {
+    for ext in [
+        ".nii.gz",
+        ".nii",
+        ".nrrd",
+        ".nhdr",
+        ".raw.json",
+        ".json",
+        ".raw",
+    ] {
         if let Some(stem) = n.strip_suffix(ext) {
             return stem.to_string();
         }

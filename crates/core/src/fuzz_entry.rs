@@ -28,3 +28,14 @@ pub fn scene_file(data: &[u8]) {
         let _ = crate::scene_file::check_scene_text(Path::new("fuzz.json"), text);
     }
 }
+
+/// A NRRD file with attached data (header, blank line, data); a detached one stops at
+/// its header, since its data file is not in the input.
+pub fn nrrd(data: &[u8]) {
+    let path = Path::new("fuzz.nrrd");
+    if let Ok(h) = crate::nrrd_io::parse_header(path, data)
+        && h.data_file.is_none()
+    {
+        let _ = crate::nrrd_io::read_data(path, &h, &data[h.data_offset..]);
+    }
+}

@@ -36,6 +36,8 @@ pub mod media;
 pub mod method;
 #[cfg(feature = "io")]
 pub mod nifti_io;
+#[cfg(feature = "io")]
+pub mod nrrd_io;
 pub mod path;
 pub mod phase;
 pub mod phong;

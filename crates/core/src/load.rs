@@ -6,8 +6,9 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::volume::VolumeData;
 
-/// Opens a volume by its name: `.nii` / `.nii.gz` (NIfTI-1), `.json` (a raw sidecar)
-/// or `.raw` (with a sidecar named `X.raw.json` or `X.json` beside it).
+/// Opens a volume by its name: `.nii` / `.nii.gz` (NIfTI-1), `.nrrd` / `.nhdr` (NRRD),
+/// `.json` (a raw sidecar) or `.raw` (with a sidecar named `X.raw.json` or `X.json`
+/// beside it).
 pub fn load_volume(path: &Path) -> Result<VolumeData> {
     let name = path
         .file_name()
@@ -15,6 +16,8 @@ pub fn load_volume(path: &Path) -> Result<VolumeData> {
         .unwrap_or_default();
     if name.ends_with(".nii") || name.ends_with(".nii.gz") {
         crate::nifti_io::load_nifti(path)
+    } else if name.ends_with(".nrrd") || name.ends_with(".nhdr") {
+        crate::nrrd_io::load_nrrd(path)
     } else if name.ends_with(".json") {
         crate::raw_io::load_raw_sidecar(path)
     } else if name.ends_with(".raw") {
@@ -36,7 +39,7 @@ pub fn load_volume(path: &Path) -> Result<VolumeData> {
         Err(Error::format(
             path,
             "file name",
-            "unknown volume format; lumivol reads .nii, .nii.gz, and .raw with a .json sidecar",
+            "unknown volume format; lumivol reads .nii, .nii.gz, .nrrd, .nhdr, and .raw with a .json sidecar",
         ))
     }
 }

@@ -36,3 +36,8 @@ fn raw_sidecar_corpus() {
 fn scene_file_corpus() {
     assert!(replay("scene_file", lumivol_core::fuzz_entry::scene_file) >= 2);
 }
+
+#[test]
+fn nrrd_corpus() {
+    assert!(replay("nrrd", lumivol_core::fuzz_entry::nrrd) >= 4);
+}

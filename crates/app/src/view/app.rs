@@ -100,7 +100,7 @@ impl ViewerApp {
     fn handle_actions(&mut self, act: PanelActions) {
         if act.open_files
             && let Some(files) = rfd::FileDialog::new()
-                .add_filter("Volumes", &["nii", "gz", "raw", "json"])
+                .add_filter("Volumes", &["nii", "gz", "nrrd", "nhdr", "raw", "json"])
                 .pick_files()
         {
             self.load_files(files);
