@@ -8,14 +8,15 @@ use clap::Args;
 use lumivol_core::clip::ClipPlane;
 use lumivol_core::demo::{DEMOS, demo_scene};
 use lumivol_core::display::ToneMap;
-use lumivol_core::load::load_volume;
+use lumivol_core::load::{LoadOptions, load_volume_with};
 use lumivol_core::scene_file::load_scene;
 use lumivol_core::{Scene, SceneVolume};
 
 /// The scene arguments shared by `render` (and later `bench` and `view`).
 #[derive(Args, Debug, Default)]
 pub struct SceneArgs {
-    /// A scene file (.json), or volume files (.nii, .nii.gz, .nrrd, .nhdr, .raw with a sidecar).
+    /// A scene file (.json), or volume files (.nii, .nii.gz, .nrrd, .nhdr, .raw with a
+    /// sidecar) and folders holding a DICOM series.
     pub inputs: Vec<PathBuf>,
     /// A built-in scene instead of files: pair (default when nothing is given), mni.
     #[arg(long, value_name = "NAME")]
@@ -25,6 +26,9 @@ pub struct SceneArgs {
     /// It cuts every volume except those a scene file marks "clipped": false.
     #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ", value_parser = ClipPlane::parse, allow_hyphen_values = true)]
     pub clip: Vec<ClipPlane>,
+    /// The SeriesInstanceUID to read from DICOM folders that hold several series.
+    #[arg(long, value_name = "UID")]
+    pub series: Option<String>,
     /// Exposure in stops for PNG output and the viewer (radiance × 2^STOPS before the
     /// tone map; overrides the scene's display.exposure). EXR stays linear.
     #[arg(long, value_name = "STOPS", allow_hyphen_values = true)]
@@ -74,7 +78,10 @@ impl SceneArgs {
                     if is_scene_file(f) {
                         bail!("{}: a scene file must be the only input", f.display());
                     }
-                    let mut v = SceneVolume::new_auto(Arc::new(load_volume(f)?));
+                    let opts = LoadOptions {
+                        dicom_series: self.series.clone(),
+                    };
+                    let mut v = SceneVolume::new_auto(Arc::new(load_volume_with(f, &opts)?));
                     v.source = Some(f.clone());
                     vols.push(v);
                 }

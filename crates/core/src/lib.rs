@@ -16,6 +16,8 @@ pub mod compare;
 #[cfg(feature = "io")]
 pub mod decode;
 pub mod demo;
+#[cfg(feature = "io")]
+pub mod dicom_io;
 pub mod display;
 pub mod error;
 #[cfg(feature = "io")]

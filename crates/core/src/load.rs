@@ -6,10 +6,25 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::volume::VolumeData;
 
-/// Opens a volume by its name: `.nii` / `.nii.gz` (NIfTI-1), `.nrrd` / `.nhdr` (NRRD),
+/// Opens a volume by its name (a folder: a DICOM series): `.nii` / `.nii.gz` (NIfTI-1), `.nrrd` / `.nhdr` (NRRD),
 /// `.json` (a raw sidecar) or `.raw` (with a sidecar named `X.raw.json` or `X.json`
 /// beside it).
 pub fn load_volume(path: &Path) -> Result<VolumeData> {
+    load_volume_with(path, &LoadOptions::default())
+}
+
+/// Choices a file name cannot carry.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// The SeriesInstanceUID to read from a DICOM folder that holds several series.
+    pub dicom_series: Option<String>,
+}
+
+/// [`load_volume`], and a folder is read as a DICOM series ([`crate::dicom_io`]).
+pub fn load_volume_with(path: &Path, options: &LoadOptions) -> Result<VolumeData> {
+    if path.is_dir() {
+        return crate::dicom_io::load_dicom_series(path, options.dicom_series.as_deref());
+    }
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().to_ascii_lowercase())
@@ -39,7 +54,7 @@ pub fn load_volume(path: &Path) -> Result<VolumeData> {
         Err(Error::format(
             path,
             "file name",
-            "unknown volume format; lumivol reads .nii, .nii.gz, .nrrd, .nhdr, and .raw with a .json sidecar",
+            "unknown volume format; lumivol reads .nii, .nii.gz, .nrrd, .nhdr, .raw with a .json sidecar, and folders of DICOM slices",
         ))
     }
 }

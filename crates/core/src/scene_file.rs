@@ -33,7 +33,7 @@ use crate::decode::volume_name;
 use crate::display::Display;
 use crate::error::{Error, Result};
 use crate::light::Light;
-use crate::load::load_volume;
+use crate::load::{LoadOptions, load_volume_with};
 use crate::scene::{Scene, SceneVolume, check_density, check_window};
 use crate::settings::RenderSettings;
 use crate::transfer::TransferFunction;
@@ -72,6 +72,9 @@ pub struct VolumeSpec {
     /// Whether the clip planes cut it (default true).
     #[serde(default = "yes")]
     pub clipped: bool,
+    /// For a DICOM folder holding several series: the SeriesInstanceUID to read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub series: Option<String>,
 }
 
 fn one() -> f32 {
@@ -172,7 +175,10 @@ pub fn check_scene_text(path: &Path, text: &str) -> Result<SceneFile> {
 
 fn load_spec(path: &Path, base: &Path, i: usize, spec: &VolumeSpec) -> Result<SceneVolume> {
     let file = base.join(&spec.path);
-    let data = Arc::new(load_volume(&file)?);
+    let opts = LoadOptions {
+        dicom_series: spec.series.clone(),
+    };
+    let data = Arc::new(load_volume_with(&file, &opts)?);
     let mut v = SceneVolume::new_auto(data);
     v.name = spec.name.clone().unwrap_or_else(|| volume_name(&file));
     if let Some(w) = spec.window {
@@ -222,6 +228,7 @@ pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
             density_scale: v.density_scale,
             visible: v.visible,
             clipped: v.clipped,
+            series: None,
         });
     }
     let file = SceneFile {
