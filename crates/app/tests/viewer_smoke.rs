@@ -1,6 +1,8 @@
 //! The viewer opens on a display, renders a few frames, saves a screenshot and exits 0.
 //! CI runs it under Xvfb on lavapipe (`.ci/run`); without a display it says so and
-//! returns.
+//! returns. The scene is cut by a clip plane that keeps the right half of the view, so
+//! the screenshot also checks that the viewer clips: matter right of the centre, none
+//! left of it.
 
 use std::process::Command;
 
@@ -16,11 +18,19 @@ fn viewer_renders_frames_and_saves_a_screenshot() {
     }
     let dir = scratch::Scratch::new("view");
     let shot = dir.join("shot.png");
+    // A plane through the point the camera looks at, containing the view direction and
+    // the camera's up: it projects to the view's centre line and keeps its right half.
+    let scene = lumivol_core::demo::demo_scene("pair").unwrap();
+    let f = scene.camera.frame();
+    let (c, r) = (scene.camera.target, f.right);
+    let clip = format!("{},{},{},{},{},{}", c[0], c[1], c[2], r.x, r.y, r.z);
     let mut child = Command::new(env!("CARGO_BIN_EXE_lumivol"))
         .args([
             "view",
             "--demo",
             "pair",
+            "--clip",
+            &clip,
             "--frames",
             "3",
             "--screenshot",
@@ -57,4 +67,20 @@ fn viewer_renders_frames_and_saves_a_screenshot() {
         coloured > 500,
         "only {coloured} coloured pixels in the view"
     );
+    // The view starts where the panel's grey gives way to the view's black (bottom row).
+    let (w, h) = (img.width(), img.height());
+    let view_left = (w / 8..w)
+        .find(|&x| img.get_pixel(x, h - 3).0 == [0, 0, 0])
+        .expect("a black view right of the panel");
+    let centre = (view_left + w) / 2;
+    let lit = |x0: u32, x1: u32| {
+        let rows = 0..h;
+        rows.flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0.iter().any(|&v| v > 24))
+            .count()
+    };
+    let (left, right) = (lit(view_left + 4, centre - 16), lit(centre + 16, w - 4));
+    println!("view from x = {view_left}, centre {centre}: {left} lit pixels left, {right} right");
+    assert!(right > 500, "the kept half shows matter: {right}");
+    assert!(left * 100 < right, "the clipped half is empty: {left} against {right}");
 }

@@ -95,17 +95,7 @@ fn clipped_matter_casts_no_shadow() {
 /// (its noise plus 2 % bias), the plane a face like the TF's.
 #[test]
 fn a_cut_ball_matches_the_path_tracer() {
-    let data = field_volume(
-        "ball",
-        [40; 3],
-        Mat4::from_translation(Vec3::splat(-19.5)),
-        ball(Vec3::ZERO, 16.0, 1.0),
-    );
-    let mut scene = single(data, constant_tf([0.9, 0.7, 0.5], 0.08, 0.5));
-    scene.light.ambient = [0.0; 3];
-    scene.light.direction = [0.6, 0.3, 0.75];
-    scene.settings.step_mm = 0.1;
-    scene.settings.shadow_step_mm = 0.1;
+    let mut scene = fine_step_sphere();
     let view = Vec3::from(scene.camera.target) - Vec3::from(scene.camera.position);
     scene.clip_planes = vec![ClipPlane::new(Vec3::new(0.0, 0.0, 2.0), view)];
     let (w, h) = (32, 24);

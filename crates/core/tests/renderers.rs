@@ -55,17 +55,7 @@ fn halving_steps_barely_changes_l1() {
 /// shadowed from unshadowed light.
 #[test]
 fn l1_matches_single_scatter_path_tracing_on_a_sphere() {
-    let data = field_volume(
-        "ball",
-        [40; 3],
-        Mat4::from_translation(Vec3::splat(-19.5)),
-        ball(Vec3::ZERO, 16.0, 1.0),
-    );
-    let mut scene = single(data, constant_tf([0.9, 0.7, 0.5], 0.08, 0.5));
-    scene.light.ambient = [0.0; 3];
-    scene.light.direction = [0.6, 0.3, 0.75];
-    scene.settings.step_mm = 0.1;
-    scene.settings.shadow_step_mm = 0.1;
+    let scene = fine_step_sphere();
     let (w, h) = (32, 24);
     let l1 = cpu(&scene, Method::L1, w, h);
     let phong = cpu(&scene, Method::Phong, w, h);

@@ -171,6 +171,23 @@ pub fn single(data: VolumeData, tf: TransferFunction) -> Scene {
     Scene::with_auto_camera(vec![v])
 }
 
+/// A homogeneous, half-scattering sphere (radius 16 mm, 40³ voxels of 1 mm) lit from
+/// above, no ambient, 0.1 mm steps: where L1 must equal single scattering.
+pub fn fine_step_sphere() -> Scene {
+    let data = field_volume(
+        "ball",
+        [40; 3],
+        Mat4::from_translation(Vec3::splat(-19.5)),
+        ball(Vec3::ZERO, 16.0, 1.0),
+    );
+    let mut scene = single(data, constant_tf([0.9, 0.7, 0.5], 0.08, 0.5));
+    scene.light.ambient = [0.0; 3];
+    scene.light.direction = [0.6, 0.3, 0.75];
+    scene.settings.step_mm = 0.1;
+    scene.settings.shadow_step_mm = 0.1;
+    scene
+}
+
 /// Root mean square of all rgb values.
 pub fn rms(img: &Image) -> f64 {
     let s: f64 = img
