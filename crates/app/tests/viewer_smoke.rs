@@ -82,5 +82,8 @@ fn viewer_renders_frames_and_saves_a_screenshot() {
     let (left, right) = (lit(view_left + 4, centre - 16), lit(centre + 16, w - 4));
     println!("view from x = {view_left}, centre {centre}: {left} lit pixels left, {right} right");
     assert!(right > 500, "the kept half shows matter: {right}");
-    assert!(left * 100 < right, "the clipped half is empty: {left} against {right}");
+    assert!(
+        left * 100 < right,
+        "the clipped half is empty: {left} against {right}"
+    );
 }

@@ -140,7 +140,7 @@ pub fn auto_appearance(data: &VolumeData, range: [f32; 2]) -> (AutoKind, [f32; 2
 }
 
 /// The `q`-quantile of the physical values, from a 4096-bin histogram over the range.
-fn percentile(data: &VolumeData, q: f32) -> f32 {
+pub fn percentile(data: &VolumeData, q: f32) -> f32 {
     let [lo, hi] = data.value_range();
     if hi <= lo {
         return hi;

@@ -13,6 +13,7 @@ use lumivol_render::{FrameTimer, RenderTarget, Renderer};
 
 use super::clip_panel::draw_outlines;
 use super::panels::{PanelActions, controls, light_from_disc};
+use super::shortcuts::{self, Shortcut, next_screenshot_path};
 use super::state::ViewerState;
 use super::tf_editor::{EditorMemory, histogram};
 
@@ -194,7 +195,7 @@ impl ViewerApp {
             self.state.dirty = false;
             return;
         }
-        let mut scene = self.state.scene.clone();
+        let mut scene = self.state.render_scene();
         if self.interacting {
             scene.settings.step_mm *= 2.0;
             scene.settings.shadow_step_mm *= 2.0;
@@ -266,6 +267,7 @@ impl ViewerApp {
                 let f = cam.frame();
                 self.state.scene.light.direction =
                     light_from_disc(u, v, false, f.right, f.up, -f.forward).to_array();
+                self.state.headlight = false;
                 changed = true;
             }
         } else if resp.dragged_by(egui::PointerButton::Secondary) || (resp.dragged() && mods.shift)
@@ -320,16 +322,25 @@ impl ViewerApp {
                 .or_else(|| self.plan.as_ref().map(|p| p.path.clone()));
             if let Some(path) = path {
                 match save_color_image(&img, &path) {
-                    Ok(()) => println!(
-                        "{}",
-                        serde_json::json!({
-                            "screenshot": path.display().to_string(),
-                            "method": self.state.method.name(),
-                            "frame_ms": self.state.frame_ms.map(|f| f.0),
-                            "render_size": self.state.frame_ms.map(|f| [f.1, f.2]),
-                            "window": [img.size[0], img.size[1]],
-                        })
-                    ),
+                    Ok(()) => {
+                        // The scene beside it, when its volumes come from files (a
+                        // built-in demo has none to name).
+                        let json = path.with_extension("json");
+                        let scene = save_scene(&self.state.scene, &json)
+                            .ok()
+                            .map(|()| json.display().to_string());
+                        println!(
+                            "{}",
+                            serde_json::json!({
+                                "screenshot": path.display().to_string(),
+                                "scene": scene,
+                                "method": self.state.method.name(),
+                                "frame_ms": self.state.frame_ms.map(|f| f.0),
+                                "render_size": self.state.frame_ms.map(|f| [f.1, f.2]),
+                                "window": [img.size[0], img.size[1]],
+                            })
+                        )
+                    }
                     Err(e) => self.state.error = Some(format!("{}: {e}", path.display())),
                 }
                 if self.plan.as_ref().is_some_and(|p| p.path == path) {
@@ -382,10 +393,21 @@ impl eframe::App for ViewerApp {
             }
             _ => Vec::new(),
         };
-        let act = egui::Panel::left("controls")
+        let mut act = egui::Panel::left("controls")
             .default_size(340.0)
             .show(ui, |ui| controls(ui, &mut self.state, &hist, &mut self.mem))
             .inner;
+        if !ui.ctx().egui_wants_keyboard_input() {
+            for s in ui.input(shortcuts::pressed) {
+                match s {
+                    Shortcut::Method(m) => self.state.set_method(m),
+                    Shortcut::ResetCamera => act.reset_camera = true,
+                    Shortcut::Screenshot => {
+                        self.pending_shot_path = Some(next_screenshot_path(Path::new(".")))
+                    }
+                }
+            }
+        }
         self.handle_actions(act);
         egui::CentralPanel::default()
             .frame(egui::Frame::new().fill(Color32::BLACK))

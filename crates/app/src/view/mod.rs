@@ -3,6 +3,7 @@
 mod app;
 mod clip_panel;
 mod panels;
+mod shortcuts;
 mod state;
 mod tf_editor;
 

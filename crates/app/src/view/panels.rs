@@ -127,6 +127,14 @@ fn light(ui: &mut egui::Ui, state: &mut ViewerState) {
         let d = (p - c) / rad;
         let dir = light_from_disc(d.x, -d.y, w < 0.0, frame.right, frame.up, -frame.forward);
         state.scene.light.direction = dir.to_array();
+        state.headlight = false;
+        state.touch();
+    }
+    if ui
+        .checkbox(&mut state.headlight, "headlight")
+        .on_hover_text("the light sits at the camera and follows it (VTK's default)")
+        .changed()
+    {
         state.touch();
     }
     let mut e = state.scene.light.irradiance[0];
@@ -260,6 +268,13 @@ fn volume_details(ui: &mut egui::Ui, state: &mut ViewerState, i: usize) {
     if let Some(p) = preset {
         state.set_preset(i, p);
     }
+    if ui
+        .button("auto window")
+        .on_hover_text("the 0.5th to 99.5th percentile of the values")
+        .clicked()
+    {
+        state.auto_window(i);
+    }
     let mut clipped = state.scene.volumes[i].clipped;
     if ui
         .checkbox(&mut clipped, "clipped")
@@ -355,6 +370,11 @@ mod tests {
         h.get_by_label("filmic tone map").click();
         h.run();
         assert_eq!(h.state().state.scene.display.tone_map, ToneMap::Clamp);
+        h.get_by_label("headlight").click();
+        h.run();
+        assert!(h.state().state.headlight);
+        h.get_by_label("auto window").click();
+        h.run();
         h.get_by_label("remove plane").click();
         h.run();
         assert!(h.state().state.scene.clip_planes.is_empty());

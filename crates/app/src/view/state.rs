@@ -4,6 +4,7 @@
 
 use std::sync::Arc;
 
+use lumivol_core::scene::percentile;
 use lumivol_core::transfer::{ControlPoint, PRESETS, TransferFunction};
 use lumivol_core::{Method, Scene, SceneVolume, VolumeData};
 
@@ -26,6 +27,9 @@ pub struct ViewerState {
     pub error: Option<String>,
     /// The last GPU frame time (ms) and the size it was rendered at.
     pub frame_ms: Option<(f64, u32, u32)>,
+    /// The light sits at the camera and follows it (VTK's default headlight) instead of
+    /// staying fixed in the world.
+    pub headlight: bool,
 }
 
 impl ViewerState {
@@ -40,6 +44,7 @@ impl ViewerState {
             volumes_changed: true,
             error: None,
             frame_ms: None,
+            headlight: false,
         }
     }
 
@@ -102,6 +107,25 @@ impl ViewerState {
             v.transfer_function = tf;
             self.dirty = true;
         }
+    }
+
+    /// Sets volume `i`'s window to the 0.5th–99.5th percentiles of its values.
+    pub fn auto_window(&mut self, i: usize) {
+        if let Some(v) = self.scene.volumes.get_mut(i) {
+            let lo = percentile(&v.data, 0.005);
+            let hi = percentile(&v.data, 0.995);
+            v.window = [lo, if hi > lo { hi } else { lo + 1.0 }];
+            self.dirty = true;
+        }
+    }
+
+    /// The scene as rendered: with the headlight on, the light comes from the camera.
+    pub fn render_scene(&self) -> Scene {
+        let mut scene = self.scene.clone();
+        if self.headlight {
+            scene.light.direction = (-scene.camera.frame().forward).to_array();
+        }
+        scene
     }
 
     /// Switches the shading model.
@@ -225,6 +249,20 @@ mod tests {
         s.remove_volume(0);
         assert_eq!(s.scene.volumes.len(), 1);
         assert!(s.volumes_changed && s.dirty);
+        s.auto_window(0);
+        let w = s.scene.volumes[0].window;
+        let [lo, hi] = s.scene.volumes[0].data.value_range();
+        assert!(
+            lo <= w[0] && w[0] < w[1] && w[1] <= hi + 1.0,
+            "{w:?} in [{lo}, {hi}]"
+        );
+        s.headlight = true;
+        s.scene.camera.orbit(0.8, 0.1);
+        let l = lumivol_core::Light {
+            direction: s.render_scene().light.direction,
+            ..s.scene.light
+        };
+        assert!(l.dir().dot(-s.scene.camera.frame().forward) > 0.9999);
         s.set_preset(0, "opaque");
         assert_eq!(
             s.scene.volumes[0].transfer_function,
