@@ -90,7 +90,11 @@ mod tests {
         let mut last = 0.0;
         for i in 1..200 {
             let y = f(i as f32 * 0.05);
-            assert!(y > last && y <= 1.0, "monotonic below white");
+            // Rising until the curve (which tends to 2.51/2.43 > 1) reaches white.
+            assert!(
+                (y > last || y == 1.0) && y <= 1.0,
+                "monotonic below white at {i}"
+            );
             last = y;
         }
         assert!(f(4.0) < 0.99, "highlights keep detail where clamp is white");

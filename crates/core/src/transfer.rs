@@ -172,12 +172,15 @@ impl TransferFunction {
     /// A named preset (see [`PRESETS`]).
     pub fn preset(name: &str) -> Result<Self> {
         let pts = match name {
+            // Tinted as VTK's and Slicer's MR presets are (brown-red CSF edge, flesh-pink
+            // grey matter, cream white matter), over the auto window [min, 99.5th
+            // percentile]: the colours of the MNI T1's 80, 130 and 200 in VTK's preset.
             "mri-t1" => vec![
                 cp(0.0, [0.0; 3], 0.0, 0.0),
-                cp(0.18, [0.55, 0.45, 0.40], 0.0, 0.6),
-                cp(0.35, [0.80, 0.62, 0.55], 0.04, 0.6),
-                cp(0.60, [0.92, 0.80, 0.72], 0.25, 0.3),
-                cp(1.0, [1.0, 0.97, 0.92], 0.9, 0.1),
+                cp(0.18, [0.45, 0.20, 0.12], 0.0, 0.6),
+                cp(0.35, [0.60, 0.30, 0.20], 0.04, 0.6),
+                cp(0.60, [0.88, 0.60, 0.50], 0.25, 0.3),
+                cp(1.0, [1.0, 0.94, 0.86], 0.9, 0.1),
             ],
             "fa" => vec![
                 cp(0.0, [0.0; 3], 0.0, 0.0),
