@@ -132,8 +132,11 @@ const T1_GZ: &[u8] = include_bytes!("../../../assets/mni/t1.nii.gz");
 #[cfg(feature = "io")]
 const FA_GZ: &[u8] = include_bytes!("../../../assets/mni/fa.nii.gz");
 
+/// The MNI T1 + FA pair as the study and benchmarks use it, whatever the demo's look:
+/// `mri-t1` and `fa` presets, FA window [0, 1], the framing camera, light
+/// (0.3, −0.6, 0.75), no clip planes. The study swaps in its own TFs and T1 window.
 #[cfg(feature = "io")]
-fn mni_scene() -> Result<Scene> {
+pub fn mni_pair() -> Result<Scene> {
     let load = |name: &str, bytes: &'static [u8]| {
         let path = std::path::Path::new(name);
         crate::nifti_io::read_nifti(path, bytes, bytes.len() as u64).map(Arc::new)
@@ -147,11 +150,20 @@ fn mni_scene() -> Result<Scene> {
     a.name = "mni-t1".into();
     let mut b = SceneVolume::new(fa, TransferFunction::preset("fa")?);
     b.name = "mni-fa".into();
-    // FA below 0.3 (grey matter, CSF) stays clear: the tracts show, not a haze.
-    b.window = [0.3, 1.0];
-    b.clipped = false;
+    b.window = [0.0, 1.0];
     let mut scene = Scene::with_auto_camera(vec![a, b]);
     scene.light.direction = [0.3, -0.6, 0.75];
+    Ok(scene)
+}
+
+/// The `mni` demo: [`mni_pair`] opened by a clip plane so that the FA's tracts show
+/// inside the T1.
+#[cfg(feature = "io")]
+fn mni_scene() -> Result<Scene> {
+    let mut scene = mni_pair()?;
+    // FA below 0.3 (grey matter, CSF) stays clear: the tracts show, not a haze.
+    scene.volumes[1].window = [0.3, 1.0];
+    scene.volumes[1].clipped = false;
     // Closer than the boxes' framing, whose corners are empty; from behind, left, above.
     let centre = Vec3::new(0.0, -18.0, 18.0);
     let dir = Vec3::new(0.35, -1.0, 0.3).normalize();
@@ -163,7 +175,7 @@ fn mni_scene() -> Result<Scene> {
 
 /// The window on the MNI T1 (u8) for the step TFs of [`tf_pairs`]: their edge (s 0.3–0.36)
 /// then falls at raw 180–186, the grey/white-matter boundary, so the brain shows its
-/// structure; the demo's own [0, 110] saturates about 92 % of the brain's voxels.
+/// structure; a window of [0, 110] would saturate about 92 % of the brain's voxels.
 pub const MNI_T1_STEP_WINDOW: [f32; 2] = [150.0, 250.0];
 
 /// A transfer function over `s`: zero below 0.3, `opacity` and scatter fraction `beta`

@@ -94,11 +94,6 @@ pub fn load_dicom_series(dir: &Path, series: Option<&str>) -> Result<VolumeData>
     Ok(vol)
 }
 
-/// The series of folder `dir`: UID, description and slice count of each, sorted by UID.
-pub fn series_in(dir: &Path) -> Result<Vec<SeriesInfo>> {
-    Ok(list_series(&read_headers(dir)?))
-}
-
 fn describe(all: &[SeriesInfo]) -> String {
     all.iter()
         .map(|s| format!("{} ({:?}, {} slices)", s.uid, s.description, s.slices))

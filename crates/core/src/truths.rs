@@ -29,7 +29,7 @@ pub fn study_scenes(groups: &[String], data: &Path) -> Result<Vec<(String, Scene
         match group.as_str() {
             "synthetic" => out.push(("synthetic".to_string(), demo_scene("pair")?)),
             "mni" => {
-                let base = demo_scene("mni")?;
+                let base = crate::demo::mni_pair()?;
                 for (label, a, b) in tf_pairs() {
                     let mut s = base.clone();
                     s.volumes[0].transfer_function = a;
@@ -67,6 +67,12 @@ pub fn truth_key(scene: &Scene, (w, h): (u32, u32), spp: u32, depth: u32) -> u64
             v.name, v.data.dims, v.window, v.transfer_function, v.density_scale, v.visible
         )
         .hash(&mut hs);
+    }
+    // Clip planes change the truth; hashed only when present, so the keys of unclipped
+    // scenes (and their caches) stay as they were.
+    if !scene.clip_planes.is_empty() {
+        let cut: Vec<bool> = scene.volumes.iter().map(|v| v.clipped).collect();
+        format!("{:?}{cut:?}", scene.clip_planes).hash(&mut hs);
     }
     format!(
         "{:?}{:?}{:?}{w}{h}{spp}{depth}",
