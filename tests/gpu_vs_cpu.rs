@@ -15,7 +15,7 @@
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
-use lumivol_core::clip::ClipPlane;
+use lumivol_core::clip::{ClipPlane, CropBox};
 use lumivol_core::compare::compare;
 use lumivol_core::demo::{demo_scene, marschner_lobb_volume, shell_volume};
 use lumivol_core::march::{Method, render};
@@ -86,7 +86,8 @@ fn scenes() -> Vec<(&'static str, Scene)> {
         sv.window = window;
         Scene::with_auto_camera(vec![sv])
     };
-    // Two oblique planes through the pair; the shell stays whole.
+    // Two oblique planes through the pair; the shell is not clipped but cropped in its
+    // own (flipped-x, anisotropic) grid.
     let mut clipped = pair.clone();
     let (lo, hi) = clipped.world_bounds().unwrap();
     let c = 0.5 * (lo + hi);
@@ -95,12 +96,17 @@ fn scenes() -> Vec<(&'static str, Scene)> {
         ClipPlane::new(c + Vec3::Z * 5.0, Vec3::new(0.2, 0.3, -1.0)),
     ];
     clipped.volumes[1].clipped = false;
+    let d = clipped.volumes[1].data.dims.map(|n| n as f32);
+    clipped.volumes[1].crop = Some(CropBox {
+        min: [0.3 * d[0], 0.0, 0.1 * d[2]],
+        max: [d[0], 0.7 * d[1], 0.65 * d[2]],
+    });
     let i16_scene = sixteen("ml-i16", true, [-100.0, 1400.0]);
     let u16_scene = sixteen("ml-u16", false, [18000.0, 48000.0]);
     vec![
         ("one volume", one),
         ("pair (spacings, flipped x)", pair),
-        ("pair, clipped", clipped),
+        ("pair, clipped and cropped", clipped),
         ("nested", nested),
         ("disjoint", disjoint),
         ("i16 with negative values", i16_scene),
@@ -407,9 +413,9 @@ fn rays_a_driver_cuts_short_are_an_error() {
     }
 }
 
-/// A camera, light or step change on a renderer that has the scene renders exactly what
-/// a renderer given the changed scene afresh renders (only the uniform is rebuilt), and a
-/// transfer-function change is not mistaken for one.
+/// A camera, light, step or crop change on a renderer that has the scene renders exactly
+/// what a renderer given the changed scene afresh renders (only the uniforms are
+/// rewritten), and a transfer-function change is not mistaken for one.
 #[test]
 fn view_changes_match_a_fresh_upload() {
     let ctx = context();
@@ -422,9 +428,15 @@ fn view_changes_match_a_fresh_upload() {
     moved.light.direction = [0.2, -0.5, 0.8];
     moved.settings.step_mm *= 0.5;
     moved.settings.shadow_step_mm *= 2.0;
-    let mut retuned = moved.clone();
+    let mut cropped = moved.clone();
+    let top = cropped.volumes[1].data.dims.map(|n| n as f32 - 1.0);
+    cropped.volumes[1].crop = Some(CropBox {
+        min: [0.0, 0.0, 0.4 * top[2]],
+        max: top,
+    });
+    let mut retuned = cropped.clone();
     retuned.volumes[0].transfer_function = TransferFunction::preset("translucent").unwrap();
-    for s in [&moved, &retuned] {
+    for s in [&moved, &cropped, &retuned] {
         warm.set_scene(s).unwrap();
         let mut fresh = Renderer::new(&ctx.device, &ctx.queue);
         fresh.set_scene(s).unwrap();

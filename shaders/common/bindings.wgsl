@@ -66,6 +66,11 @@ struct Volume {
     lut_offset: u32,
     bricks: vec3u,
     _pad: u32,
+    // The index box holding its matter: the grid's cells, or the part its crop keeps.
+    box_lo: vec3f,
+    _pad_lo: f32,
+    box_hi: vec3f,
+    _pad_hi: f32,
 }
 
 @group(0) @binding(0) var<uniform> scene: Scene;

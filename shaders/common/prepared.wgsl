@@ -2,6 +2,12 @@
 
 #per_volume
 
+// Whether index point p lies in the part of the grid the volume keeps.
+// Twin: lumivol_core::prepared::PreparedVolume::inside.
+fn inside_SLOT(p: vec3f) -> bool {
+    return inside_box(volumes[SLOT].box_lo, volumes[SLOT].box_hi, p);
+}
+
 fn to_index_SLOT(x: vec3f) -> vec3f {
     return (volumes[SLOT].index_from_world * vec4f(x, 1.0)).xyz;
 }

@@ -6,7 +6,7 @@ fn sample_volume_SLOT(x: vec3f) -> VolumeSample {
     var vs: VolumeSample;
     vs.valid = false;
     let p = to_index_SLOT(x);
-    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
+    if !inside_SLOT(p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
         return vs;
     }
     vs.material = classify_SLOT(sample_s_SLOT(p));

@@ -1,14 +1,12 @@
 // Boxes, bricks and the sample grid along a ray. Twin: lumivol_core::traversal (the
 // loops over volumes, union_interval … empty_skip, are generated: `loops`).
 
-// The interval (t_enter, t_exit) in world mm where the ray is inside the box
-// [-0.5, dims-0.5] of the volume with this index-from-world matrix; t_enter >= t_exit
-// when it misses. Twin: lumivol_core::traversal::ray_box.
-fn ray_box_index(m: mat4x4f, dims: vec3f, origin: vec3f, dir: vec3f) -> vec2f {
+// The interval (t_enter, t_exit) in world mm where the ray is inside the index box
+// [lo, hi] of the volume with this index-from-world matrix; t_enter >= t_exit when it
+// misses. Twin: lumivol_core::traversal::ray_box.
+fn ray_box_index(m: mat4x4f, lo: vec3f, hi: vec3f, origin: vec3f, dir: vec3f) -> vec2f {
     let o = (m * vec4f(origin, 1.0)).xyz;
     let d = (m * vec4f(dir, 0.0)).xyz;
-    let lo = vec3f(-0.5);
-    let hi = dims - 0.5;
     // Per axis, without a loop: llvmpipe's loops share one iteration budget
     // (lumivol_render::passes), and this runs at every empty shadow sub-step.
     let flat = abs(d) < vec3f(1e-12);
@@ -51,12 +49,12 @@ fn next_sample(k: u32, start: f32, t_target: f32, t_max: f32, jitter: f32, step:
 #per_volume
 
 fn ray_box_SLOT(origin: vec3f, dir: vec3f) -> vec2f {
-    return ray_box_index(volumes[SLOT].index_from_world, volumes[SLOT].dims, origin, dir);
+    return ray_box_index(volumes[SLOT].index_from_world, volumes[SLOT].box_lo, volumes[SLOT].box_hi, origin, dir);
 }
 
 fn empty_distance_SLOT(x: vec3f, dir: vec3f) -> f32 {
     let p = to_index_SLOT(x);
-    if !inside_box(volumes[SLOT].dims, p) {
+    if !inside_SLOT(p) {
         let i = ray_box_SLOT(x, dir);
         return select(BIG, i.x, i.x < i.y);
     }
@@ -69,7 +67,7 @@ fn empty_distance_SLOT(x: vec3f, dir: vec3f) -> f32 {
 
 fn volume_extinction_SLOT(x: vec3f) -> f32 {
     let p = to_index_SLOT(x);
-    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
+    if !inside_SLOT(p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
         return 0.0;
     }
     return classify_SLOT(sample_s_SLOT(p)).sigma;
@@ -78,7 +76,7 @@ fn volume_extinction_SLOT(x: vec3f) -> f32 {
 // (extinction × albedo, extinction), per mm.
 fn volume_scattering_SLOT(x: vec3f) -> vec4f {
     let p = to_index_SLOT(x);
-    if !inside_box(volumes[SLOT].dims, p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
+    if !inside_SLOT(p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
         return vec4f(0.0);
     }
     let m = classify_SLOT(sample_s_SLOT(p));

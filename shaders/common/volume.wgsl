@@ -8,8 +8,9 @@
 // texture in a switch, and llvmpipe then pays one texture sample per case; specialised
 // code reads exactly one texture per fetch (6× faster on the demo scene).
 
-fn inside_box(dims: vec3f, p: vec3f) -> bool {
-    return all(p >= vec3f(-0.5)) && all(p <= dims - 0.5);
+// Whether index point p lies in the box [lo, hi] (a volume's cells, or its crop box).
+fn inside_box(lo: vec3f, hi: vec3f, p: vec3f) -> bool {
+    return all(p >= lo) && all(p <= hi);
 }
 
 #per_volume

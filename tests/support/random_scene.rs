@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use glam::{Mat4, Quat, Vec3};
 use lumivol_core::camera::Camera;
-use lumivol_core::clip::ClipPlane;
+use lumivol_core::clip::{ClipPlane, CropBox};
 use lumivol_core::transfer::{ControlPoint, TransferFunction};
 use lumivol_core::volume::{VolumeData, Voxels};
 use lumivol_core::{Scene, SceneVolume};
@@ -154,6 +154,19 @@ fn build_volume(i: usize, v: &VolumeSpec, scale: f32) -> VolumeData {
         .expect("random volume is valid")
 }
 
+/// A crop box keeping from up to 44 % in to up to 44 % short of each end of every
+/// axis, drawn from the bits of `seed` (a third of the volumes get one).
+fn crop_from_seed(dims: [u32; 3], seed: u32) -> CropBox {
+    let frac = |shift: u32| ((seed >> shift) & 7) as f32 / 16.0;
+    let mut b = CropBox::whole(dims);
+    for a in 0..3 {
+        let top = b.max[a];
+        b.min[a] = frac(4 + 6 * a as u32) * top;
+        b.max[a] = (1.0 - frac(7 + 6 * a as u32)) * top;
+    }
+    b
+}
+
 /// Builds the scene: volumes, camera, light and settings scaled to the scene's size.
 pub fn build(spec: &SceneSpec) -> Scene {
     // One length scale for offsets: the largest spacing times the largest dimension.
@@ -187,6 +200,7 @@ pub fn build(spec: &SceneSpec) -> Scene {
             sv.window = [0.0, 1.0];
             sv.density_scale = v.density;
             sv.clipped = v.seed % 2 == 0;
+            sv.crop = (v.seed % 3 == 0).then(|| crop_from_seed(v.dims, v.seed));
             sv
         })
         .collect();

@@ -24,6 +24,7 @@ pub fn run(args: InfoArgs) -> Result<()> {
     let mut failed = 0;
     let opts = LoadOptions {
         dicom_series: args.series.clone(),
+        ..Default::default()
     };
     for f in &args.files {
         match load_volume_with(f, &opts) {

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use lumivol_core::clip::ClipPlane;
+use lumivol_core::clip::{ClipPlane, CropBox};
 use lumivol_core::demo::{DEMOS, demo_scene};
 use lumivol_core::display::ToneMap;
 use lumivol_core::load::{LoadOptions, load_volume_with};
@@ -26,6 +26,11 @@ pub struct SceneArgs {
     /// It cuts every volume except those a scene file marks "clipped": false.
     #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ", value_parser = ClipPlane::parse, allow_hyphen_values = true)]
     pub clip: Vec<ClipPlane>,
+    /// Crops volume N (its place in the scene, from 0) to voxels I0..=I1, J0..=J1,
+    /// K0..=K1 of its own grid (so it follows the volume's axes); repeatable, one per
+    /// volume, replacing the scene's own crop of that volume.
+    #[arg(long, value_name = "N:I0,J0,K0,I1,J1,K1", value_parser = CropBox::parse, allow_hyphen_values = true)]
+    pub crop: Vec<(usize, CropBox)>,
     /// The SeriesInstanceUID to read from DICOM folders that hold several series.
     #[arg(long, value_name = "UID")]
     pub series: Option<String>,
@@ -52,6 +57,16 @@ impl SceneArgs {
     pub fn scene(&self) -> Result<Scene> {
         let mut scene = self.unclipped_scene()?;
         scene.clip_planes.extend_from_slice(&self.clip);
+        for &(n, b) in &self.crop {
+            let count = scene.volumes.len();
+            let v = scene.volumes.get_mut(n).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--crop {n}:…: the scene has {count} volumes (0 to {})",
+                    count - 1
+                )
+            })?;
+            v.crop = Some(b);
+        }
         if let Some(e) = self.exposure {
             scene.display.exposure = e;
         }
@@ -80,9 +95,13 @@ impl SceneArgs {
                     }
                     let opts = LoadOptions {
                         dicom_series: self.series.clone(),
+                        ..Default::default()
                     };
                     let mut v = SceneVolume::new_auto(Arc::new(load_volume_with(f, &opts)?));
                     v.source = Some(f.clone());
+                    if f.is_dir() {
+                        v.series = self.series.clone();
+                    }
                     vols.push(v);
                 }
                 let scene = Scene::with_auto_camera(vols);

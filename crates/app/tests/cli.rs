@@ -161,13 +161,30 @@ fn bad_input_exits_1_with_a_message() {
     assert_user_error(&pair(&["--clip", "1,2,3"]), "six numbers");
     let five: Vec<&str> = ["--clip", "0,0,0,0,0,1"].repeat(5);
     assert_user_error(&pair(&five), "at most 4 clip planes");
+    assert_user_error(&pair(&["--crop", "0,0,0,1,1,1"]), "N:I0,J0,K0,I1,J1,K1");
+    assert_user_error(
+        &pair(&["--crop", "7:0,0,0,1,1,1"]),
+        "the scene has 2 volumes",
+    );
+    assert_user_error(&pair(&["--crop", "0:0,0,NaN,1,1,1"]), "crop.min");
+    assert_user_error(
+        &pair(&["--crop", "0:0,0,9e3,1,1,9e3"]),
+        "volumes[0].crop.min",
+    );
     assert_user_error(&pair(&["--exposure", "NaN"]), "display.exposure");
     assert_user_error(&pair(&["--exposure", "1e9"]), "display.exposure");
     assert_user_error(&pair(&["--tone-map", "aces"]), "unknown tone map");
     let clipped = d.join("clipped.png");
     let mut a = vec!["render", "--demo", "pair", "--size", "8x6"];
     a.extend(["--clip", "-1e4,0,0,-1,0,0", "--clip", "0,0,0,0,0,1"]);
-    a.extend(["--exposure", "-1.5", "--tone-map", "clamp"]);
+    a.extend([
+        "--exposure",
+        "-1.5",
+        "--tone-map",
+        "clamp",
+        "--crop",
+        "1:0,0,0,20,20,9",
+    ]);
     let o = lumivol(&[&a[..], &["--out", clipped.to_str().unwrap()]].concat());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let broken = d.join("broken.nii.gz");

@@ -1,9 +1,10 @@
-//! Clip planes: half-spaces of the world that keep matter, as VTK's and ParaView's
-//! cropping does. A clipped volume's matter on the removed side neither emits, scatters
-//! nor casts shadows, for every method and the path tracer alike; the cut face is no
-//! surface of its own (it is shaded by the gradient of the data, not of the cut).
+//! Clip planes and crop boxes: half-spaces of the world, and boxes in one volume's own
+//! voxel grid, that keep matter, as VTK's and ParaView's cropping does. Matter on the
+//! removed side neither emits, scatters nor casts shadows, for every method and the
+//! path tracer alike; the cut face is no surface of its own (it is shaded by the
+//! gradient of the data, not of the cut).
 
-use glam::{Vec3, Vec4};
+use glam::{UVec3, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -104,6 +105,100 @@ pub fn keeps(planes: &[Vec4], x: Vec3) -> bool {
     planes.iter().all(|e| e.dot(x.extend(1.0)) >= 0.0)
 }
 
+/// A box in one volume's voxel grid that keeps its matter: voxel indices (continuous)
+/// `min ..= max` along i, j, k, as VTK's cropping region or a 3D Slicer ROI aligned to
+/// the volume. It follows the volume's affine, so an oblique scan is cropped along its
+/// own axes. Parts outside the volume are ignored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CropBox {
+    /// The lowest voxel index kept per axis.
+    pub min: [f32; 3],
+    /// The highest voxel index kept per axis.
+    pub max: [f32; 3],
+}
+
+impl CropBox {
+    /// The box keeping every voxel of a grid of `dims`.
+    pub fn whole(dims: [u32; 3]) -> Self {
+        CropBox {
+            min: [0.0; 3],
+            max: dims.map(|d| d as f32 - 1.0),
+        }
+    }
+
+    /// The kept region in index space, `[lo, hi]`: the voxels' cells `min − ½ ..= max + ½`
+    /// within the volume's box `[−½, dims − ½]`.
+    pub fn index_bounds(&self, dims: [u32; 3]) -> (Vec3, Vec3) {
+        let full = UVec3::from(dims).as_vec3() - 0.5;
+        let lo = (Vec3::from(self.min) - 0.5).clamp(Vec3::splat(-0.5), full);
+        let hi = (Vec3::from(self.max) + 0.5).clamp(Vec3::splat(-0.5), full);
+        (lo, hi)
+    }
+
+    /// Checks that the box is finite, ordered and keeps at least part of a voxel of a
+    /// grid of `dims`; errors name `field.min` or `field.max`.
+    pub fn validate(&self, field: &str, dims: [u32; 3]) -> Result<()> {
+        for (a, axis) in ["i", "j", "k"].iter().enumerate() {
+            let (lo, hi, n) = (self.min[a], self.max[a], dims[a] as f32);
+            for (name, v) in [("min", lo), ("max", hi)] {
+                if !v.is_finite() || v.abs() > 1e7 {
+                    return Err(Error::invalid(
+                        format!("{field}.{name}"),
+                        format!("{axis} must be a finite voxel index (|x| ≤ 1e7), got {v}"),
+                    ));
+                }
+            }
+            if lo > hi {
+                return Err(Error::invalid(
+                    format!("{field}.min"),
+                    format!("{axis} = {lo} lies above max {axis} = {hi}"),
+                ));
+            }
+            if lo > n - 0.5 || hi < -0.5 {
+                return Err(Error::invalid(
+                    format!("{field}.min"),
+                    format!(
+                        "{axis} from {lo} to {hi} keeps no voxel of the {n}-voxel axis (0 ..= {})",
+                        n - 1.0
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses the command line's `N:I0,J0,K0,I1,J1,K1`: volume `N` (its place in the
+    /// scene, from 0) keeps voxels `I0 ..= I1`, `J0 ..= J1`, `K0 ..= K1`.
+    pub fn parse(s: &str) -> std::result::Result<(usize, Self), String> {
+        let (n, rest) = s
+            .split_once(':')
+            .ok_or_else(|| format!("expected N:I0,J0,K0,I1,J1,K1 (N the volume), got {s:?}"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|e| format!("volume number {n:?}: {e}"))?;
+        let v: Vec<f32> = rest
+            .split(',')
+            .map(|c| c.trim().parse::<f32>().map_err(|e| format!("{c:?}: {e}")))
+            .collect::<std::result::Result<_, _>>()?;
+        let [i0, j0, k0, i1, j1, k1] = v[..] else {
+            return Err(format!(
+                "expected six voxel indices I0,J0,K0,I1,J1,K1, got {} in {s:?}",
+                v.len()
+            ));
+        };
+        let b = CropBox {
+            min: [i0, j0, k0],
+            max: [i1, j1, k1],
+        };
+        // The grid is not known yet: check what does not depend on it.
+        b.validate("crop", [u32::MAX; 3])
+            .map_err(|e| e.to_string())?;
+        Ok((n, b))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,5 +241,59 @@ mod tests {
                 .contains("clip_planes")
         );
         assert!(validate_planes(&five[..MAX_CLIP_PLANES]).is_ok());
+    }
+
+    #[test]
+    fn a_crop_box_keeps_whole_voxel_cells_inside_the_volume() {
+        let dims = [10, 20, 30];
+        let (lo, hi) = CropBox::whole(dims).index_bounds(dims);
+        assert_eq!((lo, hi), (Vec3::splat(-0.5), Vec3::new(9.5, 19.5, 29.5)));
+        let b = CropBox {
+            min: [2.0, -5.0, 4.0],
+            max: [3.0, 99.0, 4.0],
+        };
+        assert!(b.validate("c", dims).is_ok());
+        let (lo, hi) = b.index_bounds(dims);
+        assert_eq!(lo, Vec3::new(1.5, -0.5, 3.5));
+        assert_eq!(hi, Vec3::new(3.5, 19.5, 4.5));
+    }
+
+    #[test]
+    fn absurd_crop_boxes_are_refused_with_their_field() {
+        let dims = [10, 10, 10];
+        for (min, max, field) in [
+            ([f32::NAN, 0.0, 0.0], [1.0; 3], "c.min"),
+            ([0.0; 3], [1.0, f32::INFINITY, 1.0], "c.max"),
+            ([0.0; 3], [1e9, 1.0, 1.0], "c.max"),
+            ([5.0, 0.0, 0.0], [4.0, 1.0, 1.0], "c.min"),
+            ([0.0, 0.0, 10.0], [1.0, 1.0, 12.0], "c.min"),
+            ([0.0, -9.0, 0.0], [1.0, -1.0, 1.0], "c.min"),
+        ] {
+            let e = CropBox { min, max }
+                .validate("c", dims)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(field), "{min:?} {max:?}: {e}");
+        }
+        assert_eq!(
+            CropBox::parse("1: 0,1,2, 3,4,5").unwrap(),
+            (
+                1,
+                CropBox {
+                    min: [0.0, 1.0, 2.0],
+                    max: [3.0, 4.0, 5.0]
+                }
+            )
+        );
+        for s in [
+            "0,1,2,3,4,5",
+            "x:0,1,2,3,4,5",
+            "0:1,2,3",
+            "0:NaN,0,0,1,1,1",
+            "0:5,0,0,1,1,1",
+            "-1:0,0,0,1,1,1",
+        ] {
+            assert!(CropBox::parse(s).is_err(), "{s}");
+        }
     }
 }

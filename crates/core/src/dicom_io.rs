@@ -17,6 +17,7 @@ use dicom_pixeldata::PixelDecoder;
 use glam::{DMat4, DVec3, Mat4};
 
 use crate::error::{Error, Result};
+use crate::progress::Progress;
 use crate::volume::{VolumeData, Voxels, check_dims};
 
 /// The Media Storage SOP Class of a DICOMDIR (an index, not an image).
@@ -52,7 +53,12 @@ pub struct SeriesInfo {
 
 /// Loads the one series in folder `dir`, or the series whose SeriesInstanceUID is
 /// `series`. A folder with several series and no choice is an error that lists them.
-pub fn load_dicom_series(dir: &Path, series: Option<&str>) -> Result<VolumeData> {
+/// `progress` is told the fraction of the series' slices decoded.
+pub fn load_dicom_series(
+    dir: &Path,
+    series: Option<&str>,
+    progress: Option<&Progress>,
+) -> Result<VolumeData> {
     let slices = read_headers(dir)?;
     let all = list_series(&slices);
     let uid = match (series, all.as_slice()) {
@@ -83,7 +89,7 @@ pub fn load_dicom_series(dir: &Path, series: Option<&str>) -> Result<VolumeData>
     let dims = [slices[0].cols, slices[0].rows, slices.len() as u32];
     check_dims("", dims).map_err(|e| e.in_file(dir, ""))?;
     let affine = order_and_place(dir, &mut slices)?;
-    let (voxels, source_type) = read_pixels(&slices)?;
+    let (voxels, source_type) = read_pixels(&slices, progress)?;
     let name = dir
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -336,10 +342,13 @@ fn order_and_place(dir: &Path, slices: &mut [Slice]) -> Result<Mat4> {
 
 /// Every slice's rescaled pixels, in order: i16 where all values are integers that fit
 /// (CT in HU), else f32; and the stored type's name.
-fn read_pixels(slices: &[Slice]) -> Result<(Voxels, String)> {
+fn read_pixels(slices: &[Slice], progress: Option<&Progress>) -> Result<(Voxels, String)> {
     let mut values: Vec<f32> = Vec::new();
     let mut stored = String::new();
-    for s in slices {
+    for (k, s) in slices.iter().enumerate() {
+        if let Some(p) = progress {
+            p.set(k as f32 / slices.len() as f32);
+        }
         let obj = dicom_object::open_file(&s.path)
             .map_err(|e| Error::format(&s.path, "DICOM", e.to_string()))?;
         let ts = obj

@@ -44,6 +44,7 @@ pub mod path;
 pub mod phase;
 pub mod phong;
 pub mod prepared;
+pub mod progress;
 #[cfg(feature = "io")]
 pub mod raw_io;
 pub mod rng;

@@ -12,6 +12,7 @@ use nifti::{Endianness, NiftiHeader};
 
 use crate::decode::{SourceType, decode_voxels, volume_name};
 use crate::error::{Error, Result};
+use crate::progress::{Progress, ProgressReader};
 use crate::volume::{MAX_VOXELS, VolumeData, check_affine, check_dims};
 
 const HEADER_BYTES: usize = 348;
@@ -22,10 +23,12 @@ const MAX_GZ_RATIO: u64 = 1100;
 
 /// Loads the first 3-D volume of a NIfTI-1 file, placed by its sform (code > 0), else its
 /// qform, else its pixdim diagonal.
-pub fn load_nifti(path: &Path) -> Result<VolumeData> {
+/// `progress` is told the fraction of the file read.
+pub fn load_nifti(path: &Path, progress: Option<&Progress>) -> Result<VolumeData> {
     let file = File::open(path).map_err(|e| Error::io(path, e))?;
     let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
-    read_nifti(path, BufReader::new(file), file_len)
+    let counted = ProgressReader::new(file, file_len, progress.cloned());
+    read_nifti(path, BufReader::new(counted), file_len)
 }
 
 /// Reads a NIfTI-1 stream of `file_len` bytes (gzip-compressed or not); `path` names it

@@ -17,6 +17,7 @@ use glam::{Mat4, Vec3, Vec4};
 
 use crate::decode::{SourceType, decode_voxels, volume_name};
 use crate::error::{Error, Result};
+use crate::progress::{Progress, read_file};
 use crate::volume::{VolumeData, check_affine, check_dims};
 
 /// The longest header read (bytes): a real one is a few hundred.
@@ -58,13 +59,14 @@ impl NrrdHeader {
 }
 
 /// Loads a `.nrrd` or `.nhdr` file and its data.
-pub fn load_nrrd(path: &Path) -> Result<VolumeData> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+/// `progress` is told the fraction of the data file read.
+pub fn load_nrrd(path: &Path, progress: Option<&Progress>) -> Result<VolumeData> {
+    let bytes = read_file(path, progress)?;
     let h = parse_header(path, &bytes)?;
     match &h.data_file {
         None => read_data(path, &h, &bytes[h.data_offset..]),
         Some(data) => {
-            let raw = std::fs::read(data).map_err(|e| Error::io(data, e))?;
+            let raw = read_file(data, progress)?;
             read_data(data, &h, &raw).map(|mut v| {
                 v.name = volume_name(path);
                 v

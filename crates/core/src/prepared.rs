@@ -4,12 +4,12 @@
 use glam::{Mat3, Mat4, Vec3, Vec4};
 
 use crate::camera::CameraFrame;
-use crate::clip::keeps;
+use crate::clip::{CropBox, keeps};
 use crate::majorant::MajorantGrid;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::transfer::{Lut, window};
-use crate::volume::{VolumeData, sample_trilinear};
+use crate::volume::{VolumeData, inside_box, sample_trilinear};
 
 /// One visible volume, ready to sample.
 pub struct PreparedVolume<'a> {
@@ -34,6 +34,11 @@ pub struct PreparedVolume<'a> {
     /// The clip planes' equations ([`crate::clip::ClipPlane::equation`]) that cut this
     /// volume: the scene's when it is `clipped`, none otherwise.
     pub clip: Vec<Vec4>,
+    /// The index-space box `[box_lo, box_hi]` holding its matter: the grid's
+    /// `[−½, n − ½]³`, or the part its crop box keeps.
+    pub box_lo: Vec3,
+    /// See `box_lo`.
+    pub box_hi: Vec3,
 }
 
 /// A scene ready to render.
@@ -64,6 +69,10 @@ impl<'a> PreparedScene<'a> {
             .filter(|v| v.visible)
             .map(|v| {
                 let index_from_world = v.data.world_from_index.inverse();
+                let (box_lo, box_hi) = v
+                    .crop
+                    .unwrap_or(CropBox::whole(v.data.dims))
+                    .index_bounds(v.data.dims);
                 let gradient_to_world = Mat3::from_mat4(index_from_world).transpose();
                 let lut = v.transfer_function.bake();
                 let window_lo = v.window[0];
@@ -84,6 +93,8 @@ impl<'a> PreparedScene<'a> {
                     lut,
                     density: v.density_scale,
                     majorant,
+                    box_lo,
+                    box_hi,
                     clip: if v.clipped {
                         planes.clone()
                     } else {
@@ -109,6 +120,12 @@ impl PreparedVolume<'_> {
     #[inline]
     pub fn to_index(&self, x: Vec3) -> Vec3 {
         self.index_from_world.transform_point3(x)
+    }
+
+    /// Whether index point `p` lies in the kept box (see `box_lo`).
+    #[inline]
+    pub fn inside(&self, p: Vec3) -> bool {
+        inside_box(self.box_lo, self.box_hi, p)
     }
 
     /// Whether this volume's matter at world point `x` survives its clip planes.

@@ -14,6 +14,7 @@ use serde::Deserialize;
 
 use crate::decode::{SourceType, decode_voxels, volume_name};
 use crate::error::{Error, Result};
+use crate::progress::{Progress, read_file};
 use crate::volume::{VolumeData, check_affine, check_dims};
 
 /// The sidecar's fields.
@@ -65,7 +66,8 @@ impl RawLayout {
 
 /// Loads the volume a sidecar describes; the `.raw` file must be exactly
 /// `header_bytes + dims product × type size` long (checked before it is read).
-pub fn load_raw_sidecar(sidecar: &Path) -> Result<VolumeData> {
+/// `progress` is told the fraction of the `.raw` file read.
+pub fn load_raw_sidecar(sidecar: &Path, progress: Option<&Progress>) -> Result<VolumeData> {
     let text = std::fs::read_to_string(sidecar).map_err(|e| Error::io(sidecar, e))?;
     let layout = parse_raw_sidecar(sidecar, &text)?;
     let raw_path = &layout.raw_path;
@@ -73,7 +75,7 @@ pub fn load_raw_sidecar(sidecar: &Path) -> Result<VolumeData> {
         .map_err(|e| Error::io(raw_path, e))?
         .len();
     check_len(sidecar, &layout, len)?;
-    let bytes = std::fs::read(raw_path).map_err(|e| Error::io(raw_path, e))?;
+    let bytes = read_file(raw_path, progress)?;
     raw_volume(sidecar, &layout, &bytes)
 }
 

@@ -8,7 +8,6 @@ use crate::gradient::{gradient_world, surfaceness};
 use crate::majorant::majorant_lookup;
 use crate::prepared::PreparedVolume;
 use crate::transfer::{Material, classify};
-use crate::volume::inside_box;
 
 /// Below this world gradient magnitude (per mm) a gradient has no usable direction.
 pub const GRADIENT_EPS: f32 = 1e-6;
@@ -24,13 +23,13 @@ pub struct VolumeSample {
     pub surfaceness: f32,
 }
 
-/// Samples volume `vol` at world point `x`: `None` outside its box, in an empty brick,
+/// Samples volume `vol` at world point `x`: `None` outside its (cropped) box, in an empty brick,
 /// on the removed side of its clip planes, or where its extinction is zero (nothing to
 /// shade).
 #[inline]
 pub fn sample_volume(vol: &PreparedVolume, x: Vec3, surface_gradient: f32) -> Option<VolumeSample> {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
+    if !vol.inside(p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
         return None;
     }
     let material = classify(&vol.lut, vol.sample_s(p), vol.density);

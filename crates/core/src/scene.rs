@@ -7,7 +7,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use crate::camera::Camera;
-use crate::clip::{ClipPlane, validate_planes};
+use crate::clip::{ClipPlane, CropBox, validate_planes};
 use crate::display::Display;
 use crate::error::{Error, Result};
 use crate::light::Light;
@@ -35,6 +35,10 @@ pub struct SceneVolume {
     /// Whether the scene's clip planes cut this volume (default true), so that one
     /// volume can be opened while another stays whole.
     pub clipped: bool,
+    /// The part of its own voxel grid it keeps (all of it when `None`).
+    pub crop: Option<CropBox>,
+    /// The DICOM series it was read from, when its folder holds several.
+    pub series: Option<String>,
 }
 
 /// How a volume that arrives without a transfer function is shown, chosen from its
@@ -47,6 +51,51 @@ pub enum AutoKind {
     Fraction,
     /// Anything else: treated like an MRI intensity.
     Intensity,
+}
+
+impl AutoKind {
+    /// The kind of a volume whose values span `[lo, hi]`.
+    pub fn of([lo, hi]: [f32; 2]) -> Self {
+        if lo < -500.0 && hi > 500.0 {
+            AutoKind::Ct
+        } else if lo >= 0.0 && hi <= 1.01 {
+            AutoKind::Fraction
+        } else {
+            AutoKind::Intensity
+        }
+    }
+
+    /// The window its presets are made for: [−1000, 2000] HU, [0, 1], or an intensity's
+    /// [min, 99.5th percentile] of `data` (whose values span `range`).
+    pub fn window(self, data: &VolumeData, range: [f32; 2]) -> [f32; 2] {
+        match self {
+            AutoKind::Ct => [-1000.0, 2000.0],
+            AutoKind::Fraction => [0.0, 1.0],
+            AutoKind::Intensity => {
+                let p = percentile(data, 0.995);
+                [range[0], if p > range[0] { p } else { range[0] + 1.0 }]
+            }
+        }
+    }
+
+    /// The volume's modality as a user names it.
+    pub fn label(self) -> &'static str {
+        match self {
+            AutoKind::Ct => "CT",
+            AutoKind::Fraction => "fraction (FA, masks)",
+            AutoKind::Intensity => "MRI",
+        }
+    }
+
+    /// The presets made for this modality, the default first (the others of
+    /// [`crate::transfer::PRESETS`] still apply, with a window of their own).
+    pub fn presets(self) -> &'static [&'static str] {
+        match self {
+            AutoKind::Ct => &["ct-skin-bone", "ct-bone"],
+            AutoKind::Fraction => &["fa"],
+            AutoKind::Intensity => &["mri-t1"],
+        }
+    }
 }
 
 impl SceneVolume {
@@ -62,6 +111,8 @@ impl SceneVolume {
             visible: true,
             source: None,
             clipped: true,
+            crop: None,
+            series: None,
         }
     }
 
@@ -72,11 +123,7 @@ impl SceneVolume {
     pub fn new_auto(data: Arc<VolumeData>) -> Self {
         let range = data.value_range();
         let (kind, window) = auto_appearance(&data, range);
-        let preset = match kind {
-            AutoKind::Ct => "ct-skin-bone",
-            AutoKind::Fraction => "fa",
-            AutoKind::Intensity => "mri-t1",
-        };
+        let preset = kind.presets()[0];
         let tf = TransferFunction::preset(preset).expect("built-in preset");
         let mut v = SceneVolume::new(data, tf);
         v.window = window;
@@ -87,6 +134,9 @@ impl SceneVolume {
     pub fn validate(&self, index: usize) -> Result<()> {
         check_window(index, self.window)?;
         check_density(index, self.density_scale)?;
+        if let Some(c) = &self.crop {
+            c.validate(&format!("volumes[{index}].crop"), self.data.dims)?;
+        }
         self.transfer_function
             .validate()
             .map_err(|e| prefix(e, &format!("volumes[{index}].transfer_function")))
@@ -127,16 +177,8 @@ fn prefix(e: Error, p: &str) -> Error {
 
 /// The preset kind and window for a volume with value range `range`.
 pub fn auto_appearance(data: &VolumeData, range: [f32; 2]) -> (AutoKind, [f32; 2]) {
-    let [lo, hi] = range;
-    if lo < -500.0 && hi > 500.0 {
-        (AutoKind::Ct, [-1000.0, 2000.0])
-    } else if lo >= 0.0 && hi <= 1.01 {
-        (AutoKind::Fraction, [0.0, 1.0])
-    } else {
-        let p = percentile(data, 0.995);
-        let top = if p > lo { p } else { lo + 1.0 };
-        (AutoKind::Intensity, [lo, top])
-    }
+    let kind = AutoKind::of(range);
+    (kind, kind.window(data, range))
 }
 
 /// The `q`-quantile of the physical values, from a 4096-bin histogram over the range.

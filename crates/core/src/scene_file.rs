@@ -4,7 +4,8 @@
 //! ```json
 //! {
 //!   "volumes": [
-//!     { "path": "t1.nii.gz", "transfer_function": "mri-t1", "window": [0, 110] },
+//!     { "path": "t1.nii.gz", "transfer_function": "mri-t1", "window": [0, 110],
+//!       "crop": { "min": [0, 0, 0], "max": [90, 60, 90] } },
 //!     { "path": "fa.nii.gz", "density_scale": 0.5,
 //!       "transfer_function": { "points": [
 //!         { "s": 0.2, "color": [1, 0.5, 0.1], "opacity": 0.0, "scatter": 0.5 },
@@ -18,7 +19,8 @@
 //! }
 //! ```
 //! Clip planes keep matter where `(p − point)·normal ≥ 0` (world mm); they cut every
-//! volume except those with `"clipped": false`.
+//! volume except those with `"clipped": false`. A volume's `crop` keeps voxel indices
+//! `min ..= max` of its own grid.
 //! Everything but `volumes[].path` is optional: a missing window, transfer function or
 //! camera is chosen as for volumes given on the command line.
 
@@ -28,7 +30,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::camera::Camera;
-use crate::clip::{ClipPlane, validate_planes};
+use crate::clip::{ClipPlane, CropBox, validate_planes};
 use crate::decode::volume_name;
 use crate::display::Display;
 use crate::error::{Error, Result};
@@ -75,6 +77,10 @@ pub struct VolumeSpec {
     /// For a DICOM folder holding several series: the SeriesInstanceUID to read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub series: Option<String>,
+    /// The part of its voxel grid it keeps (voxel indices `min ..= max`); all of it
+    /// when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crop: Option<CropBox>,
 }
 
 fn one() -> f32 {
@@ -162,6 +168,11 @@ pub fn check_scene_text(path: &Path, text: &str) -> Result<SceneFile> {
             check_window(i, w).map_err(|e| e.in_file(path, ""))?;
         }
         check_density(i, spec.density_scale).map_err(|e| e.in_file(path, ""))?;
+        if let Some(c) = &spec.crop {
+            // The grid is not loaded: check what does not depend on it.
+            c.validate(&format!("volumes[{i}].crop"), [u32::MAX; 3])
+                .map_err(|e| e.in_file(path, ""))?;
+        }
     }
     if let Some(cam) = &file.camera {
         cam.validate().map_err(|e| e.in_file(path, ""))?;
@@ -177,6 +188,7 @@ fn load_spec(path: &Path, base: &Path, i: usize, spec: &VolumeSpec) -> Result<Sc
     let file = base.join(&spec.path);
     let opts = LoadOptions {
         dicom_series: spec.series.clone(),
+        ..Default::default()
     };
     let data = Arc::new(load_volume_with(&file, &opts)?);
     let mut v = SceneVolume::new_auto(data);
@@ -195,6 +207,8 @@ fn load_spec(path: &Path, base: &Path, i: usize, spec: &VolumeSpec) -> Result<Sc
     v.density_scale = spec.density_scale;
     v.visible = spec.visible;
     v.clipped = spec.clipped;
+    v.crop = spec.crop;
+    v.series = spec.series.clone();
     v.source = Some(file);
     v.validate(i).map_err(|e| e.in_file(path, ""))?;
     Ok(v)
@@ -228,7 +242,8 @@ pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
             density_scale: v.density_scale,
             visible: v.visible,
             clipped: v.clipped,
-            series: None,
+            series: v.series.clone(),
+            crop: v.crop,
         });
     }
     let file = SceneFile {

@@ -10,20 +10,15 @@ use crate::camera::Ray;
 use crate::majorant::{BRICK, majorant_lookup};
 use crate::prepared::{PreparedScene, PreparedVolume};
 use crate::transfer::classify;
-use crate::volume::inside_box;
 
 /// The interval `[t_enter, t_exit]` (mm) where `ray` is inside the volume's box
-/// `[-0.5, n-0.5]³` in index space, or `None` when it misses or the box lies behind.
+/// `[box_lo, box_hi]` in index space (`[-0.5, n-0.5]³` uncropped), or `None` when it
+/// misses or the box lies behind.
 #[inline]
 pub fn ray_box(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, f32)> {
     let o = vol.index_from_world.transform_point3(ray.origin);
     let d = vol.index_from_world.transform_vector3(ray.dir);
-    let lo = Vec3::splat(-0.5);
-    let hi = Vec3::new(
-        vol.data.dims[0] as f32 - 0.5,
-        vol.data.dims[1] as f32 - 0.5,
-        vol.data.dims[2] as f32 - 0.5,
-    );
+    let (lo, hi) = (vol.box_lo, vol.box_hi);
     let (mut t0, mut t1) = (f32::NEG_INFINITY, f32::INFINITY);
     for a in 0..3 {
         if d[a].abs() < 1e-12 {
@@ -69,7 +64,7 @@ pub fn last_exit(scene: &PreparedScene, ray: &Ray) -> f32 {
 #[inline]
 pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
+    if !vol.inside(p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
         return 0.0;
     }
     classify(&vol.lut, vol.sample_s(p), vol.density).sigma
@@ -80,7 +75,7 @@ pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
 #[inline]
 pub fn volume_scattering(vol: &PreparedVolume, x: Vec3) -> (Vec3, f32) {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
+    if !vol.inside(p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
         return (Vec3::ZERO, 0.0);
     }
     let m = classify(&vol.lut, vol.sample_s(p), vol.density);
@@ -110,7 +105,7 @@ pub fn extinction_at(scene: &PreparedScene, x: Vec3) -> f32 {
 #[inline]
 pub fn empty_distance(vol: &PreparedVolume, x: Vec3, dir: Vec3) -> f32 {
     let p = vol.to_index(x);
-    if !inside_box(vol.data.dims, p) {
+    if !vol.inside(p) {
         return match ray_box(vol, &Ray { origin: x, dir }) {
             Some((t0, _)) => t0,
             None => f32::INFINITY,

@@ -68,8 +68,12 @@ pub fn truth_key(scene: &Scene, (w, h): (u32, u32), spp: u32, depth: u32) -> u64
         )
         .hash(&mut hs);
     }
-    // Clip planes change the truth; hashed only when present, so the keys of unclipped
-    // scenes (and their caches) stay as they were.
+    // Clip planes and crops change the truth; hashed only when present, so the keys of
+    // uncut scenes (and their caches) stay as they were.
+    let crops: Vec<_> = scene.volumes.iter().map(|v| v.crop).collect();
+    if crops.iter().any(Option::is_some) {
+        format!("{crops:?}").hash(&mut hs);
+    }
     if !scene.clip_planes.is_empty() {
         let cut: Vec<bool> = scene.volumes.iter().map(|v| v.clipped).collect();
         format!("{:?}{cut:?}", scene.clip_planes).hash(&mut hs);

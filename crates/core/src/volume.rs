@@ -214,15 +214,11 @@ pub fn sample_trilinear(vol: &VolumeData, p: Vec3) -> f32 {
     lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
 }
 
-/// True when index coordinates `p` lie inside the volume's box `[-0.5, n-0.5]³`.
+/// True when index coordinates `p` lie inside the box `[lo, hi]` (the volume's
+/// `[-0.5, n-0.5]³`, or the part its crop box keeps).
 #[inline]
-pub fn inside_box(dims: [u32; 3], p: Vec3) -> bool {
-    p.x >= -0.5
-        && p.y >= -0.5
-        && p.z >= -0.5
-        && p.x <= dims[0] as f32 - 0.5
-        && p.y <= dims[1] as f32 - 0.5
-        && p.z <= dims[2] as f32 - 0.5
+pub fn inside_box(lo: Vec3, hi: Vec3, p: Vec3) -> bool {
+    p.cmpge(lo).all() && p.cmple(hi).all()
 }
 
 /// Refuses empty, oversized or overflowing grids before anything is allocated.

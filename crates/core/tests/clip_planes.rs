@@ -1,11 +1,12 @@
-//! Clip planes on the CPU: clipped matter neither emits nor shadows, for every method
-//! and the path tracer, and a cut face renders as the ground truth says.
+//! Clip planes and crop boxes on the CPU: clipped or cropped matter neither emits nor
+//! shadows, for every method and the path tracer, and a cut face renders as the ground
+//! truth says.
 
 mod common;
 
 use common::*;
 use glam::{Mat4, Vec3};
-use lumivol_core::clip::ClipPlane;
+use lumivol_core::clip::{ClipPlane, CropBox};
 use lumivol_core::compare::{compare, rel_noise};
 use lumivol_core::demo::demo_scene;
 use lumivol_core::march::{Method, render};
@@ -58,18 +59,7 @@ fn planes_beyond_the_scene_keep_all_or_nothing() {
 /// darkens it by far more, so the test can tell a shadow that is still cast.
 #[test]
 fn clipped_matter_casts_no_shadow() {
-    let affine = Mat4::from_translation(Vec3::new(-15.5, -7.5, -15.5));
-    let lit = ball(Vec3::new(0.0, 0.0, -7.0), 6.0, 1.0);
-    let blocker = ball(Vec3::new(0.0, 0.0, 8.0), 6.0, 1.0);
-    let both = field_volume("both", [32, 16, 32], affine, |x| lit(x).max(blocker(x)));
-    let alone = field_volume("alone", [32, 16, 32], affine, &lit);
-    let tf = constant_tf([0.9, 0.8, 0.7], 0.3, 0.5);
-    let mut shadowed = single(both, tf.clone());
-    shadowed.light.direction = [0.0, 0.0, 1.0];
-    shadowed.light.ambient = [0.0; 3];
-    shadowed.camera = lumivol_core::Camera::looking_at(Vec3::ZERO, -Vec3::Y, 90.0, 30.0);
-    let mut reference = shadowed.clone();
-    reference.volumes[0] = single(alone, tf).volumes.remove(0);
+    let (shadowed, reference) = two_balls();
     let mut clipped = shadowed.clone();
     clipped.clip_planes = vec![ClipPlane::new(Vec3::new(0.0, 0.0, 0.5), -Vec3::Z)];
     let (w, h) = (48, 48);
@@ -88,6 +78,57 @@ fn clipped_matter_casts_no_shadow() {
     let c = compare(&pc.mean, &pr.mean, false).unwrap();
     println!("path: clipped against alone {c:?}, noise {noise:.4}");
     assert!(c.rel_rmse < 1.3 * noise, "path {c:?} against noise {noise}");
+}
+
+/// The same two balls cropped in the volume's grid where the plane above cut them
+/// (index k ≤ 15.5, the cell face at world z = 0.5): every method and the path tracer
+/// render what the plane gives, and a crop of the whole grid changes nothing.
+#[test]
+fn a_crop_box_removes_what_the_equal_plane_does() {
+    let (shadowed, _) = two_balls();
+    let mut clipped = shadowed.clone();
+    clipped.clip_planes = vec![ClipPlane::new(Vec3::new(0.0, 0.0, 0.5), -Vec3::Z)];
+    let mut cropped = shadowed.clone();
+    cropped.volumes[0].crop = Some(CropBox {
+        min: [0.0; 3],
+        max: [31.0, 15.0, 15.5],
+    });
+    let mut whole = shadowed.clone();
+    whole.volumes[0].crop = Some(CropBox::whole(whole.volumes[0].data.dims));
+    let (w, h) = (48, 48);
+    for &m in Method::ALL {
+        let c = compare(&cpu(&cropped, m, w, h), &cpu(&clipped, m, w, h), false).unwrap();
+        println!("{}: cropped against clipped {c:?}", m.name());
+        assert!(c.rel_rmse < 1e-4, "{}: {c:?}", m.name());
+        let (a, b) = (cpu(&shadowed, m, w, h), cpu(&whole, m, w, h));
+        assert!(
+            a.pixels == b.pixels,
+            "{}: a whole-grid crop changed it",
+            m.name()
+        );
+    }
+    let (pc, pk) = (path(&clipped, 16, w, h), path(&cropped, 16, w, h));
+    let c = compare(&pk.mean, &pc.mean, false).unwrap();
+    println!("path: cropped against clipped {c:?}");
+    assert!(c.rel_rmse < 1e-3, "path {c:?}");
+}
+
+/// Two balls in one volume lit along +z, the blocker above the lit one, and the lit
+/// ball alone in the same grid.
+fn two_balls() -> (Scene, Scene) {
+    let affine = Mat4::from_translation(Vec3::new(-15.5, -7.5, -15.5));
+    let lit = ball(Vec3::new(0.0, 0.0, -7.0), 6.0, 1.0);
+    let blocker = ball(Vec3::new(0.0, 0.0, 8.0), 6.0, 1.0);
+    let both = field_volume("both", [32, 16, 32], affine, |x| lit(x).max(blocker(x)));
+    let alone = field_volume("alone", [32, 16, 32], affine, &lit);
+    let tf = constant_tf([0.9, 0.8, 0.7], 0.3, 0.5);
+    let mut shadowed = single(both, tf.clone());
+    shadowed.light.direction = [0.0, 0.0, 1.0];
+    shadowed.light.ambient = [0.0; 3];
+    shadowed.camera = lumivol_core::Camera::looking_at(Vec3::ZERO, -Vec3::Y, 90.0, 30.0);
+    let mut reference = shadowed.clone();
+    reference.volumes[0] = single(alone, tf).volumes.remove(0);
+    (shadowed, reference)
 }
 
 /// A ball cut in half by a plane facing the camera: the cut face is no surface of its

@@ -1,12 +1,15 @@
 //! DICOM series written here with dicom-rs from a known volume: an oblique series
 //! with shuffled file names and reversed InstanceNumbers lands where a NIfTI of the
-//! same scan does; gaps, several series and broken slices are refused by name.
+//! same scan does; an RLE-compressed series decodes to the same voxels, and a transfer
+//! syntax without a decoder is named; gaps, several series and broken slices are refused
+//! by name.
 
 mod common;
 
 use std::path::Path;
 
 use common::*;
+use dicom_core::value::{PixelFragmentSequence, Value};
 use dicom_core::{DataElement, PrimitiveValue, VR};
 use dicom_dictionary_std::{tags, uids};
 use dicom_object::InMemDicomObject;
@@ -53,8 +56,55 @@ fn strs(v: &[f64]) -> PrimitiveValue {
     PrimitiveValue::Strs(v.iter().map(|x| format!("{x:.6}")).collect())
 }
 
+/// How a test slice stores its pixels.
+#[derive(Clone, Copy, PartialEq)]
+enum Syntax {
+    /// Explicit VR little endian, uncompressed.
+    Plain,
+    /// RLE Lossless, encoded here (PackBits literal runs, one segment per byte plane).
+    Rle,
+    /// Claims JPEG 2000, which lumivol's build has no decoder for; the fragment is noise.
+    Jpeg2000,
+}
+
+/// `bytes` as PackBits literal runs (at most 128 bytes each), in an even number of
+/// bytes as RLE Lossless requires (the run count sets the parity).
+fn packbits(bytes: &[u8]) -> Vec<u8> {
+    let mut runs: Vec<&[u8]> = bytes.chunks(128).collect();
+    if (bytes.len() + runs.len()) % 2 == 1 {
+        let (a, b) = runs[0].split_at(1);
+        runs.splice(0..1, [a, b]);
+    }
+    let mut out = Vec::new();
+    for r in runs {
+        out.push((r.len() - 1) as u8);
+        out.extend_from_slice(r);
+    }
+    out
+}
+
+/// One RLE Lossless frame of 16-bit pixels: the 64-byte header, then the high-byte and
+/// low-byte segments.
+fn rle_frame(pixels: &[u16]) -> Vec<u8> {
+    let hi = packbits(&pixels.iter().map(|p| (p >> 8) as u8).collect::<Vec<_>>());
+    let lo = packbits(&pixels.iter().map(|p| *p as u8).collect::<Vec<_>>());
+    let mut header = [0u32; 16];
+    header[0] = 2;
+    header[1] = 64;
+    header[2] = 64 + hi.len() as u32;
+    let mut out: Vec<u8> = header.iter().flat_map(|v| v.to_le_bytes()).collect();
+    out.extend(hi);
+    out.extend(lo);
+    out
+}
+
 /// Writes slice `k` of a series to `path`.
 fn write_slice(path: &Path, g: &Geometry, series: &str, k: usize, skip: &[u32]) {
+    write_slice_as(path, g, series, k, skip, Syntax::Plain)
+}
+
+/// Writes slice `k` of a series to `path`, its pixels stored as `syntax` says.
+fn write_slice_as(path: &Path, g: &Geometry, series: &str, k: usize, skip: &[u32], syntax: Syntax) {
     let normal = g.row.cross(g.col);
     let ipp = g.origin + normal * (k as f64 * g.spacing[2]);
     let [nx, ny, nz] = DIMS;
@@ -110,31 +160,76 @@ fn write_slice(path: &Path, g: &Geometry, series: &str, k: usize, skip: &[u32]) 
         DataElement::new(tags::PIXEL_REPRESENTATION, VR::US, us(1)),
         DataElement::new(tags::RESCALE_INTERCEPT, VR::DS, strs(&[INTERCEPT])),
         DataElement::new(tags::RESCALE_SLOPE, VR::DS, strs(&[SLOPE])),
-        DataElement::new(tags::PIXEL_DATA, VR::OW, PrimitiveValue::U16(pixels.into())),
     ];
+    let fragment = match syntax {
+        Syntax::Plain => None,
+        Syntax::Rle => Some(rle_frame(&pixels)),
+        Syntax::Jpeg2000 => Some((0..97u32).map(|i| (i * 73 % 251) as u8).collect()),
+    };
+    elements.push(match fragment {
+        None => DataElement::new(tags::PIXEL_DATA, VR::OW, PrimitiveValue::U16(pixels.into())),
+        Some(f) => DataElement::new(
+            tags::PIXEL_DATA,
+            VR::OB,
+            Value::from(PixelFragmentSequence::new(vec![], vec![f])),
+        ),
+    });
     elements.retain(|e| {
         !skip.contains(&e.header().tag.element().into()) || e.header().tag.group() != 0x0020
     });
     let obj = InMemDicomObject::from_element_iter(elements);
     let file = obj
-        .with_meta(FileMetaTableBuilder::new().transfer_syntax(uids::EXPLICIT_VR_LITTLE_ENDIAN))
+        .with_meta(FileMetaTableBuilder::new().transfer_syntax(match syntax {
+            Syntax::Plain => uids::EXPLICIT_VR_LITTLE_ENDIAN,
+            Syntax::Rle => uids::RLE_LOSSLESS,
+            Syntax::Jpeg2000 => uids::JPEG2000,
+        }))
         .unwrap();
     file.write_to_file(path).unwrap();
 }
 
 /// Writes a whole series into `dir` under shuffled names.
 fn write_series(dir: &Path, series: &str, prefix: &str) {
+    write_series_as(dir, series, prefix, Syntax::Plain)
+}
+
+/// [`write_series`] with the pixels stored as `syntax` says.
+fn write_series_as(dir: &Path, series: &str, prefix: &str, syntax: Syntax) {
     let g = geometry();
     let order = [4usize, 0, 6, 2, 5, 1, 3];
     for (k, o) in order.iter().enumerate() {
-        write_slice(
-            &dir.join(format!("{prefix}{:03}", o * 7 + 3)),
-            &g,
-            series,
-            k,
-            &[],
-        );
+        let name = dir.join(format!("{prefix}{:03}", o * 7 + 3));
+        write_slice_as(&name, &g, series, k, &[], syntax);
     }
+}
+
+/// dicom-pixeldata's native decoders read RLE Lossless: the compressed series gives the
+/// uncompressed one's voxels and placement exactly. JPEG 2000 (no decoder in this build)
+/// is refused naming the slice and the transfer syntax.
+#[test]
+fn compressed_slices_decode_or_name_their_transfer_syntax() {
+    let d = temp_dir("dicom-compressed");
+    let (plain, rle, j2k) = (d.join("plain"), d.join("rle"), d.join("j2k"));
+    for (dir, syntax) in [
+        (&plain, Syntax::Plain),
+        (&rle, Syntax::Rle),
+        (&j2k, Syntax::Jpeg2000),
+    ] {
+        std::fs::create_dir_all(dir).unwrap();
+        write_series_as(dir, "1.2.3.9", "IM", syntax);
+    }
+    let (a, b) = (load_volume(&plain).unwrap(), load_volume(&rle).unwrap());
+    assert_eq!(a.dims, b.dims);
+    assert_eq!(a.world_from_index, b.world_from_index);
+    let n = a.dims.iter().product::<u32>() as usize;
+    assert!(
+        (0..n).all(|i| a.voxels.get(i) == b.voxels.get(i)),
+        "RLE voxels differ"
+    );
+    assert_eq!(b.source_type, "i16");
+    let e = load_volume(&j2k).unwrap_err().to_string();
+    println!("JPEG 2000: {e}");
+    assert!(e.contains(uids::JPEG2000) && e.contains("IM"), "{e}");
 }
 
 /// The series' index → RAS world affine, from the geometry.
@@ -240,10 +335,26 @@ fn gaps_several_series_and_broken_slices_are_refused_by_name() {
     }
     let pick = LoadOptions {
         dicom_series: Some("1.2.3.1".into()),
+        ..Default::default()
     };
     assert_eq!(load_volume_with(&two, &pick).unwrap().dims, [6, 5, 7]);
+    // A scene file names the series, and saving the scene keeps it.
+    let scene_path = d.join("two.json");
+    std::fs::write(
+        &scene_path,
+        r#"{ "volumes": [ { "path": "two", "series": "1.2.3.2" } ] }"#,
+    )
+    .unwrap();
+    let scene = lumivol_core::scene_file::load_scene(&scene_path).unwrap();
+    assert_eq!(scene.volumes[0].data.dims, [6, 5, 5]);
+    let saved = d.join("saved.json");
+    lumivol_core::scene_file::save_scene(&scene, &saved).unwrap();
+    let back = lumivol_core::scene_file::load_scene(&saved).unwrap();
+    assert_eq!(back.volumes[0].series.as_deref(), Some("1.2.3.2"));
+    assert_eq!(back.volumes[0].data.dims, [6, 5, 5]);
     let wrong = LoadOptions {
         dicom_series: Some("9.9".into()),
+        ..Default::default()
     };
     assert!(
         load_volume_with(&two, &wrong)

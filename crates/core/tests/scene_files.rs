@@ -106,6 +106,24 @@ fn errors_name_file_line_column_and_field() {
             vec!["clip_field.json", "offset"],
         ),
         (
+            "crop_order.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz",
+                 "crop": { "min": [0, 5, 0], "max": [7, 4, 7] } } ] }"#,
+            vec!["crop_order.json", "volumes[0].crop.min", "j = 5"],
+        ),
+        (
+            "crop_outside.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz",
+                 "crop": { "min": [0, 0, 9], "max": [7, 7, 20] } } ] }"#,
+            vec!["crop_outside.json", "volumes[0].crop.min", "keeps no voxel"],
+        ),
+        (
+            "crop_huge.json",
+            r#"{ "volumes": [ { "path": "vols/a.nii.gz",
+                 "crop": { "min": [0, 0, 0], "max": [1e9, 7, 7] } } ] }"#,
+            vec!["crop_huge.json", "volumes[0].crop.max"],
+        ),
+        (
             "exposure.json",
             r#"{ "volumes": [ { "path": "vols/a.nii.gz" } ], "display": { "exposure": 1e9 } }"#,
             vec!["exposure.json", "display.exposure"],
@@ -142,6 +160,10 @@ fn save_then_load_round_trips() {
     s.volumes[0].window = [3.0, 90.0];
     s.volumes[0].density_scale = 2.5;
     s.volumes[0].clipped = false;
+    let crop = lumivol_core::clip::CropBox::parse("0:1,0,2.5,6,7,5")
+        .unwrap()
+        .1;
+    s.volumes[0].crop = Some(crop);
     s.settings.step_mm = 0.3;
     let plane = lumivol_core::clip::ClipPlane::parse("1,2,3,0,-1,0.5").unwrap();
     s.clip_planes = vec![plane];
@@ -153,6 +175,7 @@ fn save_then_load_round_trips() {
     assert_eq!(back.volumes[0].window, [3.0, 90.0]);
     assert_eq!(back.volumes[0].density_scale, 2.5);
     assert!(!back.volumes[0].clipped);
+    assert_eq!(back.volumes[0].crop, Some(crop));
     assert_eq!(back.clip_planes, vec![plane]);
     assert_eq!(back.display, s.display);
     assert_eq!(

@@ -77,6 +77,12 @@ pub struct VolumeUniform {
     pub lut_offset: u32,
     pub bricks: [u32; 3],
     pub _pad: u32,
+    /// The index box holding its matter ([`PreparedVolume::box_lo`]).
+    pub box_lo: [f32; 3],
+    pub _pad_lo: f32,
+    /// See `box_lo`.
+    pub box_hi: [f32; 3],
+    pub _pad_hi: f32,
 }
 
 /// How a texture's texel value maps back to the physical value: `texel · a + b`
@@ -181,6 +187,10 @@ impl VolumeUniform {
             lut_offset: (slot * LUT_SIZE) as u32,
             bricks: vol.majorant.bricks,
             _pad: 0,
+            box_lo: vol.box_lo.to_array(),
+            _pad_lo: 0.0,
+            box_hi: vol.box_hi.to_array(),
+            _pad_hi: 0.0,
         }
     }
 }
@@ -247,7 +257,7 @@ mod tests {
             "Volume",
             size_of::<VolumeUniform>(),
             offsets!(VolumeUniform: index_from_world, gradient_to_world, dims, density,
-                tex_scale, tex_offset, majorant_offset, lut_offset, bricks),
+                tex_scale, tex_offset, majorant_offset, lut_offset, bricks, box_lo, box_hi),
         );
         let (span, _) = wgsl_struct("MarchState");
         assert_eq!(span as u64, crate::renderer::MARCH_STATE_BYTES);
