@@ -7,12 +7,13 @@ use std::sync::{Arc, Mutex};
 use eframe::egui::{self, Color32};
 use eframe::egui_wgpu;
 use glam::Vec3;
-use lumivol_core::load::load_volume;
 use lumivol_core::scene_file::{load_scene, save_scene};
 use lumivol_render::{FrameTimer, RenderTarget, Renderer};
 
 use super::clip_panel::draw_outlines;
+use super::loading::Loader;
 use super::panels::{PanelActions, controls, light_from_disc};
+use super::recent::{Recent, default_store, is_scene_file, recent_menu};
 use super::shortcuts::{self, Shortcut, next_screenshot_path};
 use super::state::ViewerState;
 use super::tf_editor::{EditorMemory, histogram};
@@ -47,6 +48,8 @@ pub struct ViewerApp {
     pending_shot_path: Option<PathBuf>,
     /// Set by wgpu's device-lost callback; then nothing more is rendered.
     device_lost: Arc<Mutex<Option<String>>>,
+    loader: Loader,
+    recent: Recent,
 }
 
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -80,20 +83,59 @@ impl ViewerApp {
             shot_requested: false,
             pending_shot_path: None,
             device_lost,
+            loader: Loader::default(),
+            recent: Recent::load(default_store()),
         }
     }
 
+    /// Opens scene files at once and queues volume files (and DICOM folders) for the
+    /// background loader.
     fn load_files(&mut self, files: Vec<PathBuf>) {
-        for f in files {
-            match load_volume(&f) {
+        let (scenes, volumes): (Vec<_>, Vec<_>) = files.into_iter().partition(|f| is_scene_file(f));
+        for s in scenes {
+            self.open_scene(&s);
+        }
+        self.loader.push(volumes);
+    }
+
+    /// Adds the volume the loader has finished, or shows its error.
+    fn finish_loads(&mut self) {
+        while let Some((f, result)) = self.loader.poll() {
+            match result {
                 Ok(mut v) => {
                     v.name = lumivol_core::decode::volume_name(&f);
                     self.state.add_volume(Arc::new(v));
                     if let Some(last) = self.state.scene.volumes.last_mut() {
                         last.source = Some(f.clone());
                     }
+                    self.remember(&f);
                 }
-                Err(e) => self.state.error = Some(e.to_string()),
+                Err(e) => {
+                    self.state.error = Some(e.to_string());
+                    let _ = self.recent.forget(&f);
+                }
+            }
+        }
+    }
+
+    fn remember(&mut self, f: &Path) {
+        if let Err(e) = self.recent.add(f) {
+            self.state.error = Some(format!("recent files: {e}"));
+        }
+    }
+
+    fn open_scene(&mut self, p: &Path) {
+        match load_scene(p) {
+            Ok(scene) => {
+                self.state.scene = scene;
+                self.state.selected = 0;
+                self.state.volumes_changed = true;
+                self.state.touch();
+                self.remember(p);
+            }
+            Err(e) => {
+                self.state.error = Some(e.to_string());
+                let _ = self.recent.forget(p);
             }
         }
     }
@@ -104,22 +146,19 @@ impl ViewerApp {
                 .add_filter("Volumes", &["nii", "gz", "nrrd", "nhdr", "raw", "json"])
                 .pick_files()
         {
-            self.load_files(files);
+            self.loader.push(files);
+        }
+        if act.open_folder
+            && let Some(dir) = rfd::FileDialog::new().pick_folder()
+        {
+            self.loader.push([dir]);
         }
         if act.load_scene
             && let Some(p) = rfd::FileDialog::new()
                 .add_filter("Scene", &["json"])
                 .pick_file()
         {
-            match load_scene(&p) {
-                Ok(scene) => {
-                    self.state.scene = scene;
-                    self.state.selected = 0;
-                    self.state.volumes_changed = true;
-                    self.state.touch();
-                }
-                Err(e) => self.state.error = Some(e.to_string()),
-            }
+            self.open_scene(&p);
         }
         if act.save_scene
             && let Some(p) = rfd::FileDialog::new()
@@ -393,10 +432,17 @@ impl eframe::App for ViewerApp {
             }
             _ => Vec::new(),
         };
-        let mut act = egui::Panel::left("controls")
+        self.finish_loads();
+        let (mut act, recent) = egui::Panel::left("controls")
             .default_size(340.0)
-            .show(ui, |ui| controls(ui, &mut self.state, &hist, &mut self.mem))
+            .show(ui, |ui| {
+                let recent = recent_menu(ui, &self.recent);
+                (controls(ui, &mut self.state, &hist, &mut self.mem), recent)
+            })
             .inner;
+        if let Some(f) = recent {
+            self.load_files(vec![f]);
+        }
         if !ui.ctx().egui_wants_keyboard_input() {
             for s in ui.input(shortcuts::pressed) {
                 match s {
@@ -412,6 +458,10 @@ impl eframe::App for ViewerApp {
         egui::CentralPanel::default()
             .frame(egui::Frame::new().fill(Color32::BLACK))
             .show(ui, |ui| {
+                if self.loader.busy() {
+                    self.loader.show(ui);
+                    ui.ctx().request_repaint();
+                }
                 if let Some(e) = self.state.error.clone() {
                     ui.horizontal(|ui| {
                         ui.colored_label(Color32::from_rgb(255, 110, 90), e);

@@ -1,10 +1,11 @@
-//! Clip planes in the viewer: the panel that adds, flips, moves, aligns and removes
-//! planes, and the outline of each plane's cut through the scene drawn over the image.
+//! Clip planes and crop boxes in the viewer: the panel that adds, flips, moves, aligns
+//! and removes planes, each volume's crop sliders, and the outlines of each plane's cut
+//! through the scene and of each crop box drawn over the image.
 
 use eframe::egui;
 use glam::Vec3;
 use lumivol_core::camera::CameraFrame;
-use lumivol_core::clip::{ClipPlane, MAX_CLIP_PLANES};
+use lumivol_core::clip::{ClipPlane, CropBox, MAX_CLIP_PLANES};
 
 use super::state::ViewerState;
 
@@ -70,6 +71,14 @@ impl ViewerState {
         }
     }
 
+    /// Crops volume `i` to `crop` (or uncrops it).
+    pub fn set_crop(&mut self, i: usize, crop: Option<CropBox>) {
+        if let Some(v) = self.scene.volumes.get_mut(i) {
+            v.crop = crop;
+            self.touch();
+        }
+    }
+
     /// Whether the planes cut volume `i`.
     pub fn set_clipped(&mut self, i: usize, clipped: bool) {
         if let Some(v) = self.scene.volumes.get_mut(i) {
@@ -119,6 +128,65 @@ pub fn clip_planes(ui: &mut egui::Ui, state: &mut ViewerState) {
     {
         state.add_clip_plane();
     }
+}
+
+/// Volume `i`'s crop: a box on/off and, per axis of its grid, the first and last voxel
+/// kept.
+pub fn crop_box(ui: &mut egui::Ui, state: &mut ViewerState, i: usize) {
+    let dims = state.scene.volumes[i].data.dims;
+    let current = state.scene.volumes[i].crop;
+    let mut on = current.is_some();
+    if ui
+        .checkbox(&mut on, "crop")
+        .on_hover_text("keep a box of this volume's own voxel grid")
+        .changed()
+    {
+        state.set_crop(i, on.then(|| CropBox::whole(dims)));
+    }
+    let Some(mut b) = current else {
+        return;
+    };
+    let mut changed = false;
+    for (a, axis) in ["i", "j", "k"].iter().enumerate() {
+        let top = dims[a] as f32 - 1.0;
+        ui.horizontal(|ui| {
+            changed |= ui
+                .add(egui::Slider::new(&mut b.min[a], 0.0..=top).text(format!("{axis} from")))
+                .changed();
+        });
+        ui.horizontal(|ui| {
+            changed |= ui
+                .add(egui::Slider::new(&mut b.max[a], 0.0..=top).text(format!("{axis} to")))
+                .changed();
+        });
+        b.max[a] = b.max[a].max(b.min[a]);
+    }
+    if changed {
+        state.set_crop(i, Some(b));
+    }
+}
+
+/// The 12 edges (world mm) of volume `vol`'s crop box: the kept cells' faces through
+/// its affine.
+pub fn crop_edges(vol: &lumivol_core::SceneVolume) -> Vec<[Vec3; 2]> {
+    let Some(b) = vol.crop else {
+        return Vec::new();
+    };
+    let (lo, hi) = b.index_bounds(vol.data.dims);
+    let m = vol.data.world_from_index;
+    let corner = |c: usize| {
+        let pick = |bit: usize, a: usize| if c & bit == 0 { lo[a] } else { hi[a] };
+        m.transform_point3(Vec3::new(pick(1, 0), pick(2, 1), pick(4, 2)))
+    };
+    let mut edges = Vec::new();
+    for c in 0..8 {
+        for bit in [1, 2, 4] {
+            if c & bit == 0 {
+                edges.push([corner(c), corner(c | bit)]);
+            }
+        }
+    }
+    edges
 }
 
 /// The polygon (world mm, in order round the plane) where plane `p` cuts the box
@@ -173,7 +241,8 @@ pub fn project(f: &CameraFrame, rect: egui::Rect, x: Vec3) -> Option<egui::Pos2>
     Some(rect.center() + egui::vec2(u * 0.5 * rect.width(), -v * 0.5 * rect.height()))
 }
 
-/// Draws each plane's cut through the scene's bounds over the image in `rect`.
+/// Draws each plane's cut through the scene's bounds (blue) and each visible volume's
+/// crop box (amber) over the image in `rect`.
 pub fn draw_outlines(painter: &egui::Painter, rect: egui::Rect, state: &ViewerState) {
     let Some((lo, hi)) = state.scene.world_bounds() else {
         return;
@@ -188,6 +257,14 @@ pub fn draw_outlines(painter: &egui::Painter, rect: egui::Rect, state: &ViewerSt
         if let Some(mut pts) = poly.filter(|v| !v.is_empty()) {
             pts.push(pts[0]);
             painter.add(egui::Shape::line(pts, stroke));
+        }
+    }
+    let stroke = egui::Stroke::new(1.0, egui::Color32::from_rgb(255, 200, 60));
+    for v in state.scene.volumes.iter().filter(|v| v.visible) {
+        for [a, b] in crop_edges(v) {
+            if let (Some(a), Some(b)) = (project(&f, rect, a), project(&f, rect, b)) {
+                painter.line_segment([a, b], stroke);
+            }
         }
     }
 }
@@ -218,6 +295,30 @@ mod tests {
         assert_eq!(s.scene.clip_planes.len(), MAX_CLIP_PLANES - 1);
         s.set_clipped(0, false);
         assert!(!s.scene.volumes[0].clipped && s.dirty);
+        s.scene.validate().unwrap();
+    }
+
+    #[test]
+    fn a_crop_box_outline_lies_on_the_kept_cells_faces() {
+        let mut s = ViewerState::new(demo_scene("pair").unwrap());
+        assert!(crop_edges(&s.scene.volumes[0]).is_empty());
+        let dims = s.scene.volumes[0].data.dims;
+        let mut b = CropBox::whole(dims);
+        b.min[2] = 4.0;
+        s.set_crop(0, Some(b));
+        assert!(s.dirty);
+        let v = &s.scene.volumes[0];
+        let edges = crop_edges(v);
+        assert_eq!(edges.len(), 12);
+        let index_from_world = v.data.world_from_index.inverse();
+        for [a, b] in edges {
+            assert!((a - b).length() > 1.0, "edges have length");
+            for q in [a, b] {
+                let k = index_from_world.transform_point3(q).z;
+                let top = dims[2] as f32 - 0.5;
+                assert!((k - 3.5).abs() < 1e-3 || (k - top).abs() < 1e-3, "k = {k}");
+            }
+        }
         s.scene.validate().unwrap();
     }
 

@@ -2,7 +2,9 @@
 
 mod app;
 mod clip_panel;
+mod loading;
 mod panels;
+mod recent;
 mod shortcuts;
 mod state;
 mod tf_editor;

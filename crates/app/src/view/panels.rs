@@ -5,8 +5,9 @@ use eframe::egui;
 use glam::Vec3;
 use lumivol_core::Method;
 use lumivol_core::display::ToneMap;
+use lumivol_core::scene::AutoKind;
 
-use super::clip_panel::clip_planes;
+use super::clip_panel::{clip_planes, crop_box};
 use super::state::{ViewerState, presets};
 use super::tf_editor::{EditorMemory, tf_editor};
 
@@ -14,6 +15,7 @@ use super::tf_editor::{EditorMemory, tf_editor};
 #[derive(Default)]
 pub struct PanelActions {
     pub open_files: bool,
+    pub open_folder: bool,
     pub save_scene: bool,
     pub load_scene: bool,
     pub screenshot: bool,
@@ -37,6 +39,10 @@ pub fn controls(
         ui.separator();
         ui.horizontal_wrapped(|ui| {
             act.open_files = ui.button("Add volumes…").clicked();
+            act.open_folder = ui
+                .button("Add DICOM folder…")
+                .on_hover_text("a folder holding one DICOM series")
+                .clicked();
             act.load_scene = ui.button("Open scene…").clicked();
             act.save_scene = ui.button("Save scene…").clicked();
             act.screenshot = ui.button("Screenshot…").clicked();
@@ -255,18 +261,29 @@ fn volume_details(ui: &mut egui::Ui, state: &mut ViewerState, i: usize) {
                 .text("density"),
         )
         .changed();
+    let kind = AutoKind::of([min, max]);
     let mut preset = None;
     egui::ComboBox::from_label("preset")
         .selected_text("choose…")
         .show_ui(ui, |ui| {
-            for p in presets() {
+            ui.weak(format!("for {} (sets its window)", kind.label()));
+            for p in kind.presets() {
                 if ui.selectable_label(false, *p).clicked() {
-                    preset = Some(*p);
+                    preset = Some((*p, true));
+                }
+            }
+            ui.separator();
+            ui.weak("others (keep the window)");
+            for p in presets().iter().filter(|p| !kind.presets().contains(p)) {
+                if ui.selectable_label(false, *p).clicked() {
+                    preset = Some((*p, false));
                 }
             }
         });
-    if let Some(p) = preset {
-        state.set_preset(i, p);
+    match preset {
+        Some((p, true)) => state.set_modality_preset(i, p),
+        Some((p, false)) => state.set_preset(i, p),
+        None => {}
     }
     if ui
         .button("auto window")
@@ -283,6 +300,7 @@ fn volume_details(ui: &mut egui::Ui, state: &mut ViewerState, i: usize) {
     {
         state.set_clipped(i, clipped);
     }
+    crop_box(ui, state, i);
     if changed {
         state.touch();
     }
@@ -303,7 +321,7 @@ mod tests {
     fn harness() -> Harness<'static, Ui> {
         let state = ViewerState::new(demo_scene("pair").unwrap());
         Harness::builder()
-            .with_size(egui::vec2(420.0, 900.0))
+            .with_size(egui::vec2(420.0, 1400.0))
             .with_max_steps(8)
             .build_ui_state(
                 |ui, s: &mut Ui| {
@@ -337,7 +355,7 @@ mod tests {
             .transfer_function
             .points
             .len();
-        let editor = h.get_by_label_contains("click: add point").rect();
+        let editor = h.get_by_label_contains("opacity · click").rect();
         // An empty spot: s = 0.25, opacity 0.8.
         let p = egui::pos2(
             editor.left() + 0.25 * editor.width(),
@@ -349,6 +367,27 @@ mod tests {
         h.run();
         let tf = &h.state().state.scene.volumes[0].transfer_function;
         assert_eq!(tf.points.len(), n + 1, "a point was added");
+        tf.validate().unwrap();
+        // On the β curve: a point at s = 0.75 with β 0.9, its opacity as interpolated.
+        let before = tf.clone();
+        let beta = h.get_by_label_contains("β (scatter fraction)").rect();
+        let p = egui::pos2(
+            beta.left() + 0.75 * beta.width(),
+            beta.bottom() - 0.9 * beta.height(),
+        );
+        h.hover_at(p);
+        h.drag_at(p);
+        h.drop_at(p);
+        h.run();
+        let tf = &h.state().state.scene.volumes[0].transfer_function;
+        assert_eq!(tf.points.len(), n + 2, "a β point was added");
+        let q = tf
+            .points
+            .iter()
+            .find(|q| (q.s - 0.75).abs() < 0.02)
+            .unwrap();
+        assert!((q.scatter - 0.9).abs() < 0.03, "β {}", q.scatter);
+        assert!((q.opacity - before.eval(q.s).opacity).abs() < 1e-4);
         tf.validate().unwrap();
     }
 
@@ -367,6 +406,17 @@ mod tests {
         h.get_by_label("clipped").click();
         h.run();
         assert!(!h.state().state.scene.volumes[0].clipped);
+        h.get_by_label("crop").click();
+        h.run();
+        let dims = h.state().state.scene.volumes[0].data.dims;
+        assert_eq!(
+            h.state().state.scene.volumes[0].crop,
+            Some(lumivol_core::clip::CropBox::whole(dims))
+        );
+        assert!(
+            h.query_all_by_label("k from").next().is_some(),
+            "the crop sliders show"
+        );
         h.get_by_label("filmic tone map").click();
         h.run();
         assert_eq!(h.state().state.scene.display.tone_map, ToneMap::Clamp);

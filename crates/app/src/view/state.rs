@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use lumivol_core::scene::percentile;
+use lumivol_core::scene::{AutoKind, percentile};
 use lumivol_core::transfer::{ControlPoint, PRESETS, TransferFunction};
 use lumivol_core::{Method, Scene, SceneVolume, VolumeData};
 
@@ -106,6 +106,16 @@ impl ViewerState {
         ) {
             v.transfer_function = tf;
             self.dirty = true;
+        }
+    }
+
+    /// Gives volume `i` preset `name` made for its modality, with the window that
+    /// preset is made for ([`AutoKind::window`]).
+    pub fn set_modality_preset(&mut self, i: usize, name: &str) {
+        self.set_preset(i, name);
+        if let Some(v) = self.scene.volumes.get_mut(i) {
+            let range = v.data.value_range();
+            v.window = AutoKind::of(range).window(&v.data, range);
         }
     }
 
@@ -229,6 +239,34 @@ mod tests {
             1,
             "one point stays"
         );
+    }
+
+    #[test]
+    fn a_modality_preset_brings_its_window() {
+        let mut s = ViewerState::new(demo_scene("mni").unwrap());
+        let t1 = s.scene.volumes[0].clone();
+        let range = t1.data.value_range();
+        assert_eq!(AutoKind::of(range), AutoKind::Intensity);
+        s.scene.volumes[0].window = [1.0, 2.0];
+        s.set_modality_preset(0, "mri-t1");
+        assert_eq!(
+            s.scene.volumes[0].window,
+            AutoKind::Intensity.window(&t1.data, range)
+        );
+        assert_eq!(
+            s.scene.volumes[0].transfer_function,
+            TransferFunction::preset("mri-t1").unwrap()
+        );
+        let fa_range = s.scene.volumes[1].data.value_range();
+        assert_eq!(AutoKind::of(fa_range), AutoKind::Fraction);
+        s.scene.volumes[1].window = [0.3, 1.0];
+        s.set_preset(1, "translucent");
+        assert_eq!(
+            s.scene.volumes[1].window,
+            [0.3, 1.0],
+            "other presets keep the window"
+        );
+        assert_eq!(AutoKind::of([-1024.0, 3000.0]).presets()[0], "ct-skin-bone");
     }
 
     #[test]
