@@ -9,7 +9,7 @@ use lumivol_core::clip::{ClipPlane, CropBox};
 use lumivol_core::demo::{DEMOS, demo_scene};
 use lumivol_core::display::ToneMap;
 use lumivol_core::load::{LoadOptions, load_volume_with};
-use lumivol_core::scene_file::load_scene;
+use lumivol_core::scene_file::{is_scene_file, load_scene};
 use lumivol_core::{Scene, SceneVolume};
 
 /// The scene arguments shared by `render` (and later `bench` and `view`).
@@ -78,10 +78,6 @@ impl SceneArgs {
     }
 
     fn unclipped_scene(&self) -> Result<Scene> {
-        let is_scene_file = |p: &PathBuf| {
-            let n = p.to_string_lossy().to_ascii_lowercase();
-            n.ends_with(".json") && !n.ends_with(".raw.json")
-        };
         match (&self.demo, self.inputs.as_slice()) {
             (Some(_), [_, ..]) => bail!("give either --demo or input files, not both"),
             (Some(name), []) => Ok(demo_scene(name)?),

@@ -65,10 +65,7 @@ impl ClipPlane {
     /// Parses the command line's `px,py,pz,nx,ny,nz` (world mm; the normal points to
     /// the kept side).
     pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        let v: Vec<f32> = s
-            .split(',')
-            .map(|c| c.trim().parse::<f32>().map_err(|e| format!("{c:?}: {e}")))
-            .collect::<std::result::Result<_, _>>()?;
+        let v = parse_numbers(s)?;
         let [px, py, pz, nx, ny, nz] = v[..] else {
             return Err(format!(
                 "expected six numbers px,py,pz,nx,ny,nz, got {} in {s:?}",
@@ -79,6 +76,13 @@ impl ClipPlane {
         plane.validate(0).map_err(|e| e.to_string())?;
         Ok(plane)
     }
+}
+
+/// The comma-separated numbers of a command-line value.
+fn parse_numbers(s: &str) -> std::result::Result<Vec<f32>, String> {
+    s.split(',')
+        .map(|c| c.trim().parse::<f32>().map_err(|e| format!("{c:?}: {e}")))
+        .collect()
 }
 
 /// Checks every plane and their count; errors name `clip_planes[i]`.
@@ -178,10 +182,7 @@ impl CropBox {
             .trim()
             .parse()
             .map_err(|e| format!("volume number {n:?}: {e}"))?;
-        let v: Vec<f32> = rest
-            .split(',')
-            .map(|c| c.trim().parse::<f32>().map_err(|e| format!("{c:?}: {e}")))
-            .collect::<std::result::Result<_, _>>()?;
+        let v = parse_numbers(rest)?;
         let [i0, j0, k0, i1, j1, k1] = v[..] else {
             return Err(format!(
                 "expected six voxel indices I0,J0,K0,I1,J1,K1, got {} in {s:?}",

@@ -4,7 +4,7 @@
 use glam::{Mat3, Mat4, Vec3, Vec4};
 
 use crate::camera::CameraFrame;
-use crate::clip::{CropBox, keeps};
+use crate::clip::keeps;
 use crate::majorant::MajorantGrid;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
@@ -69,10 +69,7 @@ impl<'a> PreparedScene<'a> {
             .filter(|v| v.visible)
             .map(|v| {
                 let index_from_world = v.data.world_from_index.inverse();
-                let (box_lo, box_hi) = v
-                    .crop
-                    .unwrap_or(CropBox::whole(v.data.dims))
-                    .index_bounds(v.data.dims);
+                let (box_lo, box_hi) = v.index_box();
                 let gradient_to_world = Mat3::from_mat4(index_from_world).transpose();
                 let lut = v.transfer_function.bake();
                 let window_lo = v.window[0];

@@ -116,6 +116,13 @@ impl SceneVolume {
         }
     }
 
+    /// The index box `(lo, hi)` holding its matter: its crop's
+    /// ([`CropBox::index_bounds`]), or the grid's cells `[−½, n − ½]³`.
+    pub fn index_box(&self) -> (Vec3, Vec3) {
+        let dims = self.data.dims;
+        self.crop.unwrap_or(CropBox::whole(dims)).index_bounds(dims)
+    }
+
     /// A volume with a preset and window chosen from its value range:
     /// CT (min < −500 and max > 500) → `ct-skin-bone` over [−1000, 2000] HU;
     /// a fraction (0 ≤ min, max ≤ 1.01) → `fa` over [0, 1];

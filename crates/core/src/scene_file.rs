@@ -113,6 +113,13 @@ pub struct SceneFile {
     pub display: Display,
 }
 
+/// Whether `path` names a scene file (`.json`) rather than a raw volume's sidecar
+/// (`.raw.json`).
+pub fn is_scene_file(path: &Path) -> bool {
+    let n = path.to_string_lossy().to_ascii_lowercase();
+    n.ends_with(".json") && !n.ends_with(".raw.json")
+}
+
 /// Reads, loads and validates a scene file. Syntax and type errors give the line and
 /// column; value errors name the field (`volumes[1].transfer_function.points[2].s`).
 pub fn load_scene(path: &Path) -> Result<Scene> {

@@ -5,9 +5,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
-use glam::Vec3;
 use lumivol_core::Method;
-use lumivol_core::clip::CropBox;
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::transfer::LUT_SIZE;
 use lumivol_core::{Image, Scene};
@@ -31,8 +29,6 @@ struct SceneBuffers {
     volumes: wgpu::Buffer,
     /// What `volumes` holds, so a crop can rewrite just the boxes.
     records: [VolumeUniform; MAX_VOLUMES],
-    /// The boxes in `records`, per visible volume.
-    boxes: Vec<(Vec3, Vec3)>,
     lut: wgpu::Buffer,
     scatter: wgpu::Buffer,
     majorants: wgpu::Buffer,
@@ -168,19 +164,6 @@ impl VolumeContent {
     }
 }
 
-/// Each visible volume's kept index box (`PreparedVolume::box_lo` and `box_hi`).
-fn crop_boxes(scene: &Scene) -> Vec<(Vec3, Vec3)> {
-    scene
-        .volumes
-        .iter()
-        .filter(|v| v.visible)
-        .map(|v| {
-            let dims = v.data.dims;
-            v.crop.unwrap_or(CropBox::whole(dims)).index_bounds(dims)
-        })
-        .collect()
-}
-
 impl Renderer {
     /// A renderer on `device`. Features it can use if the device has them: see
     /// [`crate::device_features`]; what a scene needs and lacks is reported by
@@ -234,15 +217,17 @@ impl Renderer {
         if let (true, Some(b)) = (same, self.buffers.as_mut()) {
             b.uniform = SceneUniform::new(scene, b.uniform.volume_count);
             // A crop only moves the volume records' boxes: no table depends on it.
-            let boxes = crop_boxes(scene);
-            if boxes != b.boxes {
-                for (slot, &(lo, hi)) in boxes.iter().enumerate() {
-                    b.records[slot].box_lo = lo.to_array();
-                    b.records[slot].box_hi = hi.to_array();
-                }
+            let visible = scene.volumes.iter().filter(|v| v.visible);
+            let mut moved = false;
+            for (record, v) in b.records.iter_mut().zip(visible) {
+                let (lo, hi) = v.index_box();
+                moved |= record.box_lo != lo.to_array() || record.box_hi != hi.to_array();
+                record.box_lo = lo.to_array();
+                record.box_hi = hi.to_array();
+            }
+            if moved {
                 self.queue
                     .write_buffer(&b.volumes, 0, bytemuck::cast_slice(&b.records));
-                b.boxes = boxes;
             }
             b.bounds.step_mm = scene.settings.step_mm;
             b.bounds.shadow_step_mm = scene.settings.shadow_step_mm;
@@ -313,7 +298,6 @@ impl Renderer {
             scene: buf("scene", bytemuck::bytes_of(&uniform), u),
             volumes: buf("volumes", bytemuck::cast_slice(&vols), u),
             records: vols,
-            boxes: crop_boxes(scene),
             lut: buf("lut", bytemuck::cast_slice(&lut), s),
             scatter: buf("lut scatter", bytemuck::cast_slice(&scatter), s),
             majorants: buf("majorants", bytemuck::cast_slice(&majorants), s),

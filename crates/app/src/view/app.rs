@@ -7,13 +7,13 @@ use std::sync::{Arc, Mutex};
 use eframe::egui::{self, Color32};
 use eframe::egui_wgpu;
 use glam::Vec3;
-use lumivol_core::scene_file::{load_scene, save_scene};
+use lumivol_core::scene_file::{is_scene_file, load_scene, save_scene};
 use lumivol_render::{FrameTimer, RenderTarget, Renderer};
 
 use super::clip_panel::draw_outlines;
 use super::loading::Loader;
 use super::panels::{PanelActions, controls, light_from_disc};
-use super::recent::{Recent, default_store, is_scene_file, recent_menu};
+use super::recent::{Recent, default_store, recent_menu};
 use super::shortcuts::{self, Shortcut, next_screenshot_path};
 use super::state::ViewerState;
 use super::tf_editor::{EditorMemory, histogram};

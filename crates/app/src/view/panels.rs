@@ -347,6 +347,16 @@ mod tests {
         assert!(h.state().state.dirty);
     }
 
+    /// Clicks the curve whose hint contains `hint` at `s` and value `v` (both 0..1).
+    fn click_curve(h: &mut Harness<'static, Ui>, hint: &str, s: f32, v: f32) {
+        let r = h.get_by_label_contains(hint).rect();
+        let p = egui::pos2(r.left() + s * r.width(), r.bottom() - v * r.height());
+        h.hover_at(p);
+        h.drag_at(p);
+        h.drop_at(p);
+        h.run();
+    }
+
     #[test]
     fn clicking_the_editor_adds_and_right_click_deletes_a_point() {
         let mut h = harness();
@@ -355,30 +365,14 @@ mod tests {
             .transfer_function
             .points
             .len();
-        let editor = h.get_by_label_contains("opacity · click").rect();
         // An empty spot: s = 0.25, opacity 0.8.
-        let p = egui::pos2(
-            editor.left() + 0.25 * editor.width(),
-            editor.bottom() - 0.8 * editor.height(),
-        );
-        h.hover_at(p);
-        h.drag_at(p);
-        h.drop_at(p);
-        h.run();
+        click_curve(&mut h, "opacity · click", 0.25, 0.8);
         let tf = &h.state().state.scene.volumes[0].transfer_function;
         assert_eq!(tf.points.len(), n + 1, "a point was added");
         tf.validate().unwrap();
         // On the β curve: a point at s = 0.75 with β 0.9, its opacity as interpolated.
         let before = tf.clone();
-        let beta = h.get_by_label_contains("β (scatter fraction)").rect();
-        let p = egui::pos2(
-            beta.left() + 0.75 * beta.width(),
-            beta.bottom() - 0.9 * beta.height(),
-        );
-        h.hover_at(p);
-        h.drag_at(p);
-        h.drop_at(p);
-        h.run();
+        click_curve(&mut h, "β (scatter fraction)", 0.75, 0.9);
         let tf = &h.state().state.scene.volumes[0].transfer_function;
         assert_eq!(tf.points.len(), n + 2, "a β point was added");
         let q = tf

@@ -88,15 +88,10 @@ pub fn recent_menu(ui: &mut eframe::egui::Ui, recent: &Recent) -> Option<PathBuf
     picked
 }
 
-/// Whether `path` names a scene file rather than a volume (a raw sidecar is a volume).
-pub fn is_scene_file(path: &Path) -> bool {
-    let n = path.to_string_lossy().to_ascii_lowercase();
-    n.ends_with(".json") && !n.ends_with(".raw.json")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lumivol_core::scene_file::is_scene_file;
 
     #[test]
     fn the_list_is_newest_first_bounded_and_kept() {
