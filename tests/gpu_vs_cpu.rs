@@ -7,8 +7,10 @@
 //! trilinear filter and in f32 rounding of `exp`, `pow` and `sqrt`. Measured on llvmpipe
 //! (2026-12-13): f32 volumes agree to about 10⁻⁶ relRMSE; u8 volumes (r8unorm, filtered
 //! with 8-bit fixed-point weights) to 0.03–0.5 %, with single pixels up to 0.013 where a
-//! sample moves across a steep transfer-function edge. The bounds leave a factor of
-//! about two to four for other GPUs' filters.
+//! sample moves across a steep transfer-function edge. Since 2026-12-17 the renderer
+//! stores u8 volumes as r16unorm where its probe finds the 8-bit filter rounding
+//! (llvmpipe: `Renderer::widens_u8`), and every scene here then agrees to 10⁻⁶–10⁻³
+//! (the nested u8 shell 5·10⁻⁶). The bounds leave room for other GPUs' filters.
 //!
 //! Run serially (one device); with no adapter the test fails and says how to install one.
 
@@ -33,7 +35,8 @@ const MAX_ABS: f64 = 0.05;
 /// depth follow the texture unit's 8-bit filter weights. Measured 2026-12-14 with the
 /// cells: L1 1.9 %, l2-paper 1.2 %, L2 0.85 % (0.57, 0.36, 0.25 % with the previous
 /// march), largest pixel difference 0.063 (0.036); moving the CPU's volumes by
-/// 0.004 mm alone moves its L1 by 1.6 %.
+/// 0.004 mm alone moves its L1 by 1.6 %. It applies only where u8 volumes stay
+/// r8unorm; where the renderer widens them the nested scene takes the common bound.
 const NESTED_REL_RMSE: f64 = 0.025;
 const NESTED_MAX_ABS: f64 = 0.1;
 
@@ -130,7 +133,7 @@ fn gpu_equals_cpu_for_every_method() {
             println!("{name} / {}: {c:?}", method.name());
             assert!(c.pixels > 200, "{name}: the scene should cover the image");
             let (bound, max_abs) = match name {
-                "nested" => (NESTED_REL_RMSE, NESTED_MAX_ABS),
+                "nested" if !renderer.widens_u8() => (NESTED_REL_RMSE, NESTED_MAX_ABS),
                 _ => (REL_RMSE, MAX_ABS),
             };
             if !(c.rel_rmse < bound && c.max_abs < max_abs) {

@@ -21,7 +21,8 @@ pub fn ct_path(data: &Path) -> PathBuf {
 
 /// The study's scenes for the group names `synthetic` (the demo pair), `mni` (the MNI
 /// T1 + FA pair under each of the paper's four TF pairs, `mni-T1` … `mni-T4`, the T1
-/// windowed to [`MNI_T1_STEP_WINDOW`]) and `ct` (the head CT with its automatic preset,
+/// windowed to [`MNI_T1_STEP_WINDOW`]; in `mni-T2` the T1's near half is cut away, see
+/// [`open_t1`]) and `ct` (the head CT with its automatic preset,
 /// from `data`; left out when the file is missing), in the order given.
 pub fn study_scenes(groups: &[String], data: &Path) -> Result<Vec<(String, Scene)>> {
     let mut out = Vec::new();
@@ -35,6 +36,9 @@ pub fn study_scenes(groups: &[String], data: &Path) -> Result<Vec<(String, Scene
                     s.volumes[0].transfer_function = a;
                     s.volumes[1].transfer_function = b;
                     s.volumes[0].window = MNI_T1_STEP_WINDOW;
+                    if label.starts_with("T2") {
+                        open_t1(&mut s);
+                    }
                     out.push((format!("mni-{}", &label[..2]), s));
                 }
             }
@@ -55,6 +59,16 @@ pub fn study_scenes(groups: &[String], data: &Path) -> Result<Vec<(String, Scene
         }
     }
     Ok(out)
+}
+
+/// Cuts away the T1's near half (the poster's Figure 2) by a plane through the view's
+/// centre facing away from the camera; the FA stays whole, so its tracts show in front
+/// of the cut T1 instead of hidden inside it.
+fn open_t1(scene: &mut Scene) {
+    let target = glam::Vec3::from(scene.camera.target);
+    let away = (target - glam::Vec3::from(scene.camera.position)).normalize();
+    scene.clip_planes = vec![crate::clip::ClipPlane::new(target, away)];
+    scene.volumes[1].clipped = false;
 }
 
 /// A cache key for a ground truth: the scene's appearance, camera, light, settings, the
@@ -119,4 +133,34 @@ pub fn cached_truth(
     r.mean.save(&mean_path)?;
     r.std_err.save(&err_path)?;
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The study's T2 shows both volumes: its plane passes through the view's centre and
+    /// faces away from the camera, cutting the T1 and not the FA; no other scene is cut.
+    #[test]
+    fn only_mni_t2_is_cut_and_only_its_t1() {
+        let scenes = study_scenes(&["mni".to_string()], Path::new("none")).unwrap();
+        for (name, scene) in &scenes {
+            if name != "mni-T2" {
+                assert!(scene.clip_planes.is_empty(), "{name}");
+                continue;
+            }
+            let [plane] = scene.clip_planes.as_slice() else {
+                panic!("mni-T2 has {} planes", scene.clip_planes.len());
+            };
+            assert!(scene.volumes[0].clipped && !scene.volumes[1].clipped);
+            let (eye, target) = (
+                glam::Vec3::from(scene.camera.position),
+                glam::Vec3::from(scene.camera.target),
+            );
+            let e = plane.equation();
+            let distance = |x: glam::Vec3| e.dot(x.extend(1.0));
+            assert!(distance(target).abs() < 1e-3);
+            assert!(distance(eye) < 0.0, "the camera's side is cut away");
+        }
+    }
 }

@@ -9,6 +9,7 @@
 
 mod context;
 mod error;
+mod filter_probe;
 pub mod gpu_types;
 pub mod passes;
 mod readback;

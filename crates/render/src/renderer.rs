@@ -128,6 +128,9 @@ pub struct Renderer {
     /// The driver's loop budget per invocation, if it has one (see [`crate::passes`]).
     loop_budget: Option<u64>,
     textures: Vec<VolumeTexture>,
+    /// Whether u8 volumes go up as r16unorm, because this device's r8unorm filter
+    /// rounds its blends (see [`crate::filter_probe`]).
+    widen_u8: bool,
     buffers: Option<SceneBuffers>,
     /// What the uploaded tables were built from, per visible volume: a scene that shows
     /// the same is a view change and updates the uniform only.
@@ -187,6 +190,7 @@ impl Renderer {
             mapped_at_creation: false,
         });
         Renderer {
+            widen_u8: crate::filter_probe::widen_u8(device, queue, &sampler),
             dummy: dummy(device, queue),
             cut_rays,
             march_states: march_states(device, 1),
@@ -200,6 +204,13 @@ impl Renderer {
             buffers: None,
             content: Vec::new(),
         }
+    }
+
+    /// Whether this renderer stores u8 volumes as r16unorm (twice their voxel bytes),
+    /// because the device's r8unorm filter rounds its blends to 1/255 and would move a
+    /// steep transfer function's faces by tenths of a voxel (see `filter_probe`).
+    pub fn widens_u8(&self) -> bool {
+        self.widen_u8
     }
 
     /// Uploads `scene`: volume textures (kept when the same voxels are shown again, so
@@ -251,7 +262,7 @@ impl Renderer {
             let cached = self.textures.iter().find(|t| Arc::ptr_eq(&t.source, data));
             textures.push(match cached {
                 Some(t) => t.clone(),
-                None => upload(&self.device, &self.queue, data)?,
+                None => upload(&self.device, &self.queue, data, self.widen_u8)?,
             });
         }
         self.textures = textures;

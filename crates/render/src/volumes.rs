@@ -2,10 +2,14 @@
 //!
 //! | voxels | texture   | texel → value            |
 //! |--------|-----------|--------------------------|
-//! | u8     | r8unorm   | texel · 255              |
+//! | u8     | r8unorm, or r16unorm where the device's 8-bit filter rounds | texel · 255 |
 //! | u16    | r16unorm  | texel · 65535            |
 //! | i16    | r16unorm  | texel · 65535 − 32768 (stored offset by 32768: exact, filterable) |
 //! | f32    | r32float  | texel (needs FLOAT32_FILTERABLE) |
+//!
+//! A u8 volume goes up as r16unorm (each voxel · 257, so the texel is the same
+//! fraction) where [`crate::filter_probe`] finds that the device's r8unorm filter
+//! rounds its blends to 1/255 (llvmpipe): twice the memory there, CPU-exact faces.
 //!
 //! Without TEXTURE_FORMAT_16BIT_NORM, u16 and i16 fall back to r32float (exact too, at
 //! twice the memory). Nothing else lives on the GPU per voxel: no light volumes, no
@@ -30,11 +34,13 @@ pub struct VolumeTexture {
     pub bytes: u64,
 }
 
-/// Uploads `data` as a 3-D texture, checking the device's size limit and features.
+/// Uploads `data` as a 3-D texture, checking the device's size limit and features;
+/// `widen_u8` stores u8 voxels as r16unorm (see the module's table).
 pub fn upload(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     data: &Arc<VolumeData>,
+    widen_u8: bool,
 ) -> Result<VolumeTexture, RenderError> {
     let limit = device.limits().max_texture_dimension_3d;
     if data.dims.iter().any(|&d| d > limit) {
@@ -58,6 +64,14 @@ pub fn upload(
         }
     };
     let (format, bytes, texel): (wgpu::TextureFormat, Vec<u8>, TexelMap) = match &data.voxels {
+        Voxels::U8(v) if widen_u8 && norm16 => {
+            let u: Vec<u16> = v.iter().map(|&x| u16::from(x) * 257).collect();
+            (
+                wgpu::TextureFormat::R16Unorm,
+                bytemuck::cast_slice(&u).to_vec(),
+                TexelMap { a: 255.0, b: 0.0 },
+            )
+        }
         Voxels::U8(v) => (
             wgpu::TextureFormat::R8Unorm,
             v.clone(),
