@@ -94,6 +94,10 @@ struct Volume {
 // counts the rays whose march did not end by its own test and reports them.
 @group(0) @binding(15) var<storage, read_write> cut_rays: atomic<u32>;
 var<private> ray_cut: bool;
+// Per volume slot, where the primary ray enters its kept part and the face's outward
+// normal, (t, n), t = -1 for none: set by the generated entry_faces at the start of
+// each dispatch's march (lumivol_core::march::MarchRay::faces).
+var<private> faces: array<vec4f, MAX_VOLUMES>;
 
 // A primary ray's march between dispatches. status: 0 not started, 1 marching, 2 done.
 struct MarchState {

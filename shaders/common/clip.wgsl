@@ -16,3 +16,27 @@ fn keeps_SLOT(x: vec3f) -> bool {
     let b = min(dot(scene.clip_planes[2], h), dot(scene.clip_planes[3], h));
     return min(a, b) >= 0.0;
 }
+
+// The part of the ray interval t (mm along origin + t·dir) on the kept side of this
+// slot's planes; empty (t.x >= t.y) when none is. Unused planes (0, 0, 0, 1) are flat
+// and keep all. Twin: lumivol_core::clip::clip_interval.
+fn clip_interval_SLOT(origin: vec3f, dir: vec3f, t: vec2f) -> vec2f {
+    if (scene.clip_mask & (1u << u32(SLOT))) == 0u {
+        return t;
+    }
+    let p = scene.clip_planes;
+    let h = vec4f(origin, 1.0);
+    let at_origin = vec4f(dot(p[0], h), dot(p[1], h), dot(p[2], h), dot(p[3], h));
+    let rate = vec4f(dot(p[0].xyz, dir), dot(p[1].xyz, dir), dot(p[2].xyz, dir), dot(p[3].xyz, dir));
+    let flat = abs(rate) < vec4f(1e-12);
+    if any(flat & (at_origin < vec4f(0.0))) {
+        return vec2f(1.0, 0.0);
+    }
+    let crossing = -at_origin / select(rate, vec4f(1.0), flat);
+    let enter = select(vec4f(-BIG), crossing, !flat & (rate > vec4f(0.0)));
+    let exit = select(vec4f(BIG), crossing, !flat & (rate < vec4f(0.0)));
+    return vec2f(
+        max(t.x, max(max(enter.x, enter.y), max(enter.z, enter.w))),
+        min(t.y, min(min(exit.x, exit.y), min(exit.z, exit.w))),
+    );
+}

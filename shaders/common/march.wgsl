@@ -124,7 +124,11 @@ fn surface_ratio(vs: VolumeSample, dir: vec3f, to_light: vec3f) -> f32 {
     if len <= GRADIENT_EPS {
         return -1.0;
     }
-    let n = -vs.gradient / len;
+    return half_space_ratio(-vs.gradient / len, dir, to_light);
+}
+
+// The half-space ratio below a face with outward unit normal n.
+fn half_space_ratio(n: vec3f, dir: vec3f, to_light: vec3f) -> f32 {
     let into = -dot(dir, n);
     let lit = dot(n, to_light);
     return select(min(into / max(lit, GRAZING_COSINE), MAX_RATE_RATIO), 0.0, into <= 0.0 || lit <= 0.0);
@@ -199,6 +203,7 @@ fn march_ray(origin: vec3f, dir: vec3f, jitter: f32, st: ptr<function, MarchStat
         return;
     }
     let span = union_interval(origin, dir);
+    entry_faces(origin, dir);
     if (*st).status == 0u {
         *st = MarchState(vec3f(0.0), 1.0, 0.0, -dot(dir, scene.light_dir), 0u, 1u);
         if !(span.x < span.y) {

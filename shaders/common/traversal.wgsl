@@ -48,13 +48,87 @@ fn next_sample(k: u32, start: f32, t_target: f32, t_max: f32, jitter: f32, step:
 
 #per_volume
 
+// Twin: lumivol_core::traversal::ray_box (the box, then the clip planes).
 fn ray_box_SLOT(origin: vec3f, dir: vec3f) -> vec2f {
-    return ray_box_index(volumes[SLOT].index_from_world, volumes[SLOT].box_lo, volumes[SLOT].box_hi, origin, dir);
+    let i = ray_box_index(volumes[SLOT].index_from_world, volumes[SLOT].box_lo, volumes[SLOT].box_hi, origin, dir);
+    return clip_interval_SLOT(origin, dir, i);
+}
+
+// Where the ray enters this slot's kept part (its box and the kept side of its planes)
+// and the outward unit normal (world) of the face crossed there, as (t, n); t = -1 when
+// it misses that part or starts inside it. Written apart from ray_box_SLOT, which runs
+// at every empty shadow sub-step and needs no face. Twin:
+// lumivol_core::traversal::entry_face.
+fn entry_face_SLOT(origin: vec3f, dir: vec3f) -> vec4f {
+    let none = vec4f(-1.0, 0.0, 0.0, 0.0);
+    let m = volumes[SLOT].index_from_world;
+    let o = (m * vec4f(origin, 1.0)).xyz;
+    let d = (m * vec4f(dir, 0.0)).xyz;
+    let lo = volumes[SLOT].box_lo;
+    let hi = volumes[SLOT].box_hi;
+    let flat = abs(d) < vec3f(1e-12);
+    if any(flat & ((o < lo) | (o > hi))) {
+        return none;
+    }
+    let inv = 1.0 / select(d, vec3f(1.0), flat);
+    let ta = (lo - o) * inv;
+    let tb = (hi - o) * inv;
+    let near = select(min(ta, tb), vec3f(-BIG), flat);
+    let far = select(max(ta, tb), vec3f(BIG), flat);
+    // In by the low face going up, by the high face going down.
+    var t0 = near.x;
+    var face = vec3f(-sign(d.x), 0.0, 0.0);
+    if near.y > t0 {
+        t0 = near.y;
+        face = vec3f(0.0, -sign(d.y), 0.0);
+    }
+    if near.z > t0 {
+        t0 = near.z;
+        face = vec3f(0.0, 0.0, -sign(d.z));
+    }
+    var t1 = min(min(far.x, far.y), far.z);
+    let g = volumes[SLOT].gradient_to_world * face;
+    var n = select(vec3f(0.0), g / length(g), length(g) > 0.0);
+    // The planes unrolled, without a loop (llvmpipe's loops share one budget).
+    if (scene.clip_mask & (1u << u32(SLOT))) != 0u {
+        let p = scene.clip_planes;
+        let h = vec4f(origin, 1.0);
+        let at_origin = vec4f(dot(p[0], h), dot(p[1], h), dot(p[2], h), dot(p[3], h));
+        let rate = vec4f(dot(p[0].xyz, dir), dot(p[1].xyz, dir), dot(p[2].xyz, dir), dot(p[3].xyz, dir));
+        let flat = abs(rate) < vec4f(1e-12);
+        if any(flat & (at_origin < vec4f(0.0))) {
+            return none;
+        }
+        let crossing = -at_origin / select(rate, vec4f(1.0), flat);
+        let exits = select(vec4f(BIG), crossing, !flat & (rate < vec4f(0.0)));
+        t1 = min(t1, min(min(exits.x, exits.y), min(exits.z, exits.w)));
+        let enters = !flat & (rate > vec4f(0.0));
+        if enters.x && crossing.x > t0 {
+            t0 = crossing.x;
+            n = -p[0].xyz;
+        }
+        if enters.y && crossing.y > t0 {
+            t0 = crossing.y;
+            n = -p[1].xyz;
+        }
+        if enters.z && crossing.z > t0 {
+            t0 = crossing.z;
+            n = -p[2].xyz;
+        }
+        if enters.w && crossing.w > t0 {
+            t0 = crossing.w;
+            n = -p[3].xyz;
+        }
+    }
+    if t0 > 0.0 && t0 < t1 {
+        return vec4f(t0, n);
+    }
+    return none;
 }
 
 fn empty_distance_SLOT(x: vec3f, dir: vec3f) -> f32 {
     let p = to_index_SLOT(x);
-    if !inside_SLOT(p) {
+    if !inside_SLOT(p) || !keeps_SLOT(x) {
         let i = ray_box_SLOT(x, dir);
         return select(BIG, i.x, i.x < i.y);
     }

@@ -109,6 +109,32 @@ pub fn keeps(planes: &[Vec4], x: Vec3) -> bool {
     planes.iter().all(|e| e.dot(x.extend(1.0)) >= 0.0)
 }
 
+/// The part of the ray interval `t = (t_enter, t_exit)` (mm along `origin + t·dir`) that
+/// lies on the kept side of every plane (`equation`s of [`ClipPlane::equation`]); empty
+/// (enter ≥ exit) when none does. The kept region is an intersection of half-spaces, so
+/// along a ray it is one interval. Twin: clip.wgsl `clip_interval_SLOT`.
+#[inline]
+pub fn clip_interval(planes: &[Vec4], origin: Vec3, dir: Vec3, t: (f32, f32)) -> (f32, f32) {
+    planes.iter().fold(t, |(t0, t1), e| {
+        // Signed distance e·(origin + t·dir, 1) = at_origin + t·rate.
+        let at_origin = e.dot(origin.extend(1.0));
+        let rate = e.truncate().dot(dir);
+        if rate.abs() < 1e-12 {
+            return if at_origin < 0.0 {
+                (1.0, 0.0)
+            } else {
+                (t0, t1)
+            };
+        }
+        let crossing = -at_origin / rate;
+        if rate > 0.0 {
+            (t0.max(crossing), t1)
+        } else {
+            (t0, t1.min(crossing))
+        }
+    })
+}
+
 /// A box in one volume's voxel grid that keeps its matter: voxel indices (continuous)
 /// `min ..= max` along i, j, k, as VTK's cropping region or a 3D Slicer ROI aligned to
 /// the volume. It follows the volume's affine, so an oblique scan is cropped along its

@@ -25,7 +25,9 @@ use crate::prepared::PreparedScene;
 use crate::rng::pixel_jitter;
 use crate::sample::{GRADIENT_EPS, VolumeSample, sample_volume};
 use crate::source::Source;
-use crate::traversal::{empty_skip, extinction_at, next_sample, union_interval};
+use crate::traversal::{
+    empty_skip, entry_faces, extinction_at, next_sample, union_interval, volume_extinction,
+};
 
 pub use crate::method::Method;
 
@@ -109,6 +111,10 @@ pub fn march_ray(scene: &PreparedScene, method: Method, ray: &Ray, jitter: f32) 
         radiance: Vec3::ZERO,
         transmittance: 1.0,
     };
+    let marched = MarchRay {
+        ray: *ray,
+        faces: entry_faces(scene, ray),
+    };
     let mut samples = Vec::with_capacity(scene.volumes.len());
     let mut sigma_prev = 0.0;
     // The half-space ratio of the last surface entered: deeper samples, whose own
@@ -127,7 +133,7 @@ pub fn march_ray(scene: &PreparedScene, method: Method, ray: &Ray, jitter: f32) 
             let shaded = shade_step(
                 scene,
                 method,
-                ray,
+                &marched,
                 (front, t),
                 (sigma_prev, sigma),
                 carry,
@@ -146,6 +152,48 @@ pub fn march_ray(scene: &PreparedScene, method: Method, ray: &Ray, jitter: f32) 
     }
     let r = acc.radiance;
     [r.x, r.y, r.z, 1.0 - acc.transmittance]
+}
+
+/// A primary ray and, per volume, where it enters the volume's kept part and by which
+/// face ([`crate::traversal::entry_face`]): the march needs both to shade matter that a cut ends.
+pub struct MarchRay {
+    /// The ray (world mm, unit direction).
+    pub ray: Ray,
+    /// Per visible volume, in scene order: `(t, outward normal)` of its entry face.
+    pub faces: Vec<Option<(f32, Vec3)>>,
+}
+
+/// How far (mm) past a cut [`cut_face`] looks for the matter the cut exposes.
+pub const CUT_PROBE_MM: f32 = 1e-3;
+
+/// Where the step `span = [front, t]` enters matter at a cut: the face by which it
+/// enters a volume's kept part ([`MarchRay::faces`]), when that volume has matter at `t`
+/// (`samples`, taken there) and right behind the face ([`CUT_PROBE_MM`]); the volume
+/// with the most extinction at `t` wins. Returns the face's `t` (mm) and outward unit
+/// normal. Twin: the generated `sample_point`'s `cut` (lumivol_render::shader).
+pub fn cut_face(
+    scene: &PreparedScene,
+    marched: &MarchRay,
+    span: (f32, f32),
+    samples: &[Option<VolumeSample>],
+) -> Option<(f32, Vec3)> {
+    let ray = &marched.ray;
+    let mut best: Option<(f32, f32, Vec3)> = None;
+    let entered = marched.faces.iter().zip(samples).zip(&scene.volumes);
+    for ((face, vs), vol) in entered {
+        let (Some((te, n)), Some(vs)) = (face, vs) else {
+            continue;
+        };
+        let sigma = vs.material.sigma;
+        if *te < span.0 || *te > span.1 || best.is_some_and(|(s, ..)| sigma <= s) {
+            continue;
+        }
+        let behind = ray.origin + (te + CUT_PROBE_MM) * ray.dir;
+        if volume_extinction(vol, behind) > 0.0 {
+            best = Some((sigma, *te, *n));
+        }
+    }
+    best.map(|(_, te, n)| (te, n))
 }
 
 /// Samples every volume at `x` into `samples` (one entry per volume) and returns the
@@ -358,20 +406,46 @@ pub struct ShadedStep {
 pub fn shade_step(
     scene: &PreparedScene,
     method: Method,
-    ray: &Ray,
+    marched: &MarchRay,
     span: (f32, f32),
     sigmas: (f32, f32),
     carry: f32,
     samples: &mut Vec<Option<VolumeSample>>,
 ) -> ShadedStep {
-    let (front, t) = span;
-    let length = t - front;
+    let ray = &marched.ray;
     let empty = ShadedStep {
         emitted: Vec3::ZERO,
         tau: 0.0,
         carry,
     };
-    let hint = light_ratio(method, dominant(samples), ray.dir, scene.light_dir, carry);
+    // A step that enters matter at a cut (from thin matter) starts at the cut, with the
+    // matter behind it (not a ramp from the empty side), and attenuates the light as the
+    // cut's half-space does; deeper steps fall back on that. What thin matter of other
+    // volumes lies in front of the cut in the same step is left out (< THICK_STEP_TAU).
+    let face = match sigmas.0 * (span.1 - span.0) <= THICK_STEP_TAU {
+        true => cut_face(scene, marched, span, samples),
+        false => None,
+    };
+    let (span, sigmas) = match face {
+        Some((te, _)) => {
+            let behind = extinction_at(scene, ray.origin + (te + CUT_PROBE_MM) * ray.dir);
+            ((te, span.1), (behind, sigmas.1))
+        }
+        None => (span, sigmas),
+    };
+    let (front, t) = span;
+    let length = t - front;
+    if length <= 0.0 {
+        return empty;
+    }
+    let cut = face
+        .filter(|_| method.shadows())
+        .map(|(_, n)| half_space_ratio(n, ray.dir, scene.light_dir));
+    let carry = cut.unwrap_or(carry);
+    let hint = match cut {
+        Some(c) => c,
+        None => light_ratio(method, dominant(samples), ray.dir, scene.light_dir, carry),
+    };
     let depth = step_depth(scene, ray, span, sigmas, hint);
     let (x, xl, sigma, tau, rtau) = match depth {
         Some(d) => {
@@ -410,9 +484,13 @@ pub fn shade_step(
     let (rate, next_carry) = match (method.shadows(), dominant(samples)) {
         (true, Some(d)) => {
             let ratio = surface_ratio(&d, ray.dir, scene.light_dir);
-            let rate = in_step_rate(d.surfaceness, ratio, sigma_step, carry);
+            let rate = match cut {
+                Some(c) => sigma_step * c,
+                None => in_step_rate(d.surfaceness, ratio, sigma_step, carry),
+            };
             let entering = depth.is_some() && sigmas.0 * length <= THICK_STEP_TAU;
-            (rate, ratio.filter(|_| entering).unwrap_or(carry))
+            let entered = ratio.filter(|_| entering && cut.is_none());
+            (rate, entered.unwrap_or(carry))
         }
         _ => (0.0, carry),
     };
@@ -534,13 +612,19 @@ pub fn surface_ratio(vs: &VolumeSample, dir: Vec3, to_light: Vec3) -> Option<f32
     if len <= GRADIENT_EPS {
         return None;
     }
-    let n = -vs.gradient / len;
+    Some(half_space_ratio(-vs.gradient / len, dir, to_light))
+}
+
+/// The half-space ratio below a face with outward unit normal `n`, seen along `dir` and
+/// lit from `to_light` (see [`surface_ratio`]).
+#[inline]
+pub fn half_space_ratio(n: Vec3, dir: Vec3, to_light: Vec3) -> f32 {
     let into = -dir.dot(n);
     let lit = n.dot(to_light);
-    Some(match into <= 0.0 || lit <= 0.0 {
+    match into <= 0.0 || lit <= 0.0 {
         true => 0.0,
         false => (into / lit.max(GRAZING_COSINE)).min(MAX_RATE_RATIO),
-    })
+    }
 }
 
 /// How fast (per mm along the view ray) the optical depth to the light grows inside a

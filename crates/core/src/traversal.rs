@@ -7,19 +7,57 @@
 use glam::Vec3;
 
 use crate::camera::Ray;
+use crate::clip::clip_interval;
 use crate::majorant::{BRICK, majorant_lookup};
 use crate::prepared::{PreparedScene, PreparedVolume};
 use crate::transfer::classify;
 
 /// The interval `[t_enter, t_exit]` (mm) where `ray` is inside the volume's box
-/// `[box_lo, box_hi]` in index space (`[-0.5, n-0.5]³` uncropped), or `None` when it
-/// misses or the box lies behind.
+/// `[box_lo, box_hi]` in index space (`[-0.5, n-0.5]³` uncropped) and on the kept side
+/// of its clip planes, or `None` when it misses, the box lies behind or the planes cut
+/// all of it: a clipped part is neither marched nor crossed by shadow rays.
 #[inline]
 pub fn ray_box(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, f32)> {
+    let (t0, t1, _) = box_span(vol, ray)?;
+    let (t0, t1) = clip_interval(&vol.clip, ray.origin, ray.dir, (t0.max(0.0), t1));
+    (t0 < t1).then_some((t0, t1))
+}
+
+/// Where `ray` enters the part of `vol` it keeps — its (cropped) box and the kept side
+/// of its clip planes — and the outward unit normal (world) of the face it crosses
+/// there: the box face or plane crossed last. `None` when the ray misses that part or
+/// starts inside it. Matter cut by such a face ends there, whatever its gradient says,
+/// so the march starts the matter there and takes the face's half-space ratio (`march::cut_face`).
+/// Twin: traversal.wgsl `entry_face_SLOT`.
+pub fn entry_face(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, Vec3)> {
+    let (t0, t1, face) = box_span(vol, ray)?;
+    // Normals go from index to world space by the gradient's matrix.
+    let mut entry = (t0, (vol.gradient_to_world * face).normalize_or_zero());
+    let all = (f32::NEG_INFINITY, f32::INFINITY);
+    for e in &vol.clip {
+        let crossing = clip_interval(&[*e], ray.origin, ray.dir, all).0;
+        if crossing > entry.0 {
+            entry = (crossing, -e.truncate());
+        }
+    }
+    let (t0, t1) = clip_interval(&vol.clip, ray.origin, ray.dir, (t0, t1));
+    (t0 > 0.0 && t0 < t1).then_some(entry)
+}
+
+/// [`entry_face`] of every visible volume, in scene order. Twin: the generated
+/// `entry_faces` (lumivol_render::shader), which fills the kernel's `faces`.
+pub fn entry_faces(scene: &PreparedScene, ray: &Ray) -> Vec<Option<(f32, Vec3)>> {
+    scene.volumes.iter().map(|v| entry_face(v, ray)).collect()
+}
+
+/// The unclamped `(t_enter, t_exit)` of `ray` through `vol`'s index box and the
+/// index-space outward normal of the face it enters by; `None` when it misses.
+#[inline]
+fn box_span(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, f32, Vec3)> {
     let o = vol.index_from_world.transform_point3(ray.origin);
     let d = vol.index_from_world.transform_vector3(ray.dir);
     let (lo, hi) = (vol.box_lo, vol.box_hi);
-    let (mut t0, mut t1) = (f32::NEG_INFINITY, f32::INFINITY);
+    let (mut t0, mut t1, mut face) = (f32::NEG_INFINITY, f32::INFINITY, Vec3::ZERO);
     for a in 0..3 {
         if d[a].abs() < 1e-12 {
             if o[a] < lo[a] || o[a] > hi[a] {
@@ -29,11 +67,15 @@ pub fn ray_box(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, f32)> {
         }
         let inv = 1.0 / d[a];
         let (ta, tb) = ((lo[a] - o[a]) * inv, (hi[a] - o[a]) * inv);
-        t0 = t0.max(ta.min(tb));
+        if ta.min(tb) > t0 {
+            t0 = ta.min(tb);
+            // In by the low face going up, by the high face going down.
+            face = Vec3::ZERO;
+            face[a] = -d[a].signum();
+        }
         t1 = t1.min(ta.max(tb));
     }
-    let t0 = t0.max(0.0);
-    (t0 < t1).then_some((t0, t1))
+    Some((t0, t1, face))
 }
 
 /// The hull of all visible volumes' intervals along `ray`: from the first entry to the
@@ -99,13 +141,13 @@ pub fn extinction_at(scene: &PreparedScene, x: Vec3) -> f32 {
 
 /// How far (mm) along unit `dir` from world point `x` volume `vol` certainly holds no
 /// matter: 0 where its majorant brick is non-zero; inside the box, the distance to leave
-/// the current (empty) brick; outside, the distance to enter the box (infinite when the
-/// ray never does). A zero brick's dilated bound covers its neighbours too, so a step
+/// the current (empty) brick; outside the box or on a clipped side of its planes, the
+/// distance to enter the kept part ([`ray_box`]; infinite when the ray never does). A zero brick's dilated bound covers its neighbours too, so a step
 /// that lands just past the brick's face is still in empty space.
 #[inline]
 pub fn empty_distance(vol: &PreparedVolume, x: Vec3, dir: Vec3) -> f32 {
     let p = vol.to_index(x);
-    if !vol.inside(p) {
+    if !vol.inside(p) || !vol.keeps(x) {
         return match ray_box(vol, &Ray { origin: x, dir }) {
             Some((t0, _)) => t0,
             None => f32::INFINITY,

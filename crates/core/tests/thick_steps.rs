@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use common::*;
 use glam::{Mat4, Vec3};
+use lumivol_core::clip::{ClipPlane, CropBox};
 use lumivol_core::march::{Method, render};
 use lumivol_core::phase::hg_phase;
 use lumivol_core::prepared::PreparedScene;
@@ -85,6 +86,58 @@ fn half_space_single_scattering_at_any_step() {
                     worst = (err, what.clone());
                 }
                 assert!(err < 0.05, "{what} ({:.1} %)", 100.0 * err);
+            }
+        }
+    }
+    eprintln!("worst: {:.2} % at {}", 100.0 * worst.0, worst.1);
+}
+
+/// The same half-space cut out of matter that fills its volume: by a clip plane at
+/// z = 15 mm, or by a crop box whose top face lies there. Inside, the data's gradient is
+/// zero, so only the cut's own face can say how the light fades in the lit layer
+/// (`march::cut_face`); L1 must stay within 5 % of the exact answer as for the slab.
+#[test]
+fn a_cut_half_space_single_scattering_at_any_step() {
+    let view = Vec3::new(0.3, -0.2, 1.0).normalize();
+    let mut worst = (0.0f64, String::new());
+    for cut in ["plane", "crop"] {
+        for light in [
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.7, 0.3, 0.7).normalize(),
+            Vec3::new(-0.9, 0.2, 0.35).normalize(),
+        ] {
+            let mut scene = slab_scene(light, view);
+            let full = field_volume(
+                "block",
+                [16, 16, 120],
+                scene.volumes[0].data.world_from_index,
+                |_| 1.0,
+            );
+            scene.volumes[0].data = Arc::new(full);
+            match cut {
+                "plane" => {
+                    scene.clip_planes = vec![ClipPlane::new(Vec3::new(0.0, 0.0, 15.0), -Vec3::Z)]
+                }
+                _ => {
+                    scene.volumes[0].crop = Some(CropBox {
+                        min: [0.0; 3],
+                        max: [15.0, 15.0, 59.5],
+                    })
+                }
+            }
+            for tau_step in [0.1f32, 1.0, 5.0, 20.0] {
+                let step = tau_step / SIGMA;
+                for ratio in [0.25f32, 1.0, 2.0] {
+                    let (got, exact) = measure(&scene, step, ratio * step);
+                    let err = (got / exact - 1.0).abs();
+                    let what = format!(
+                        "{cut}, light {light:?}, σΔ {tau_step}, Δs/Δ {ratio}: {got:.5} vs {exact:.5}"
+                    );
+                    if err > worst.0 {
+                        worst = (err, what.clone());
+                    }
+                    assert!(err < 0.05, "{what} ({:.1} %)", 100.0 * err);
+                }
             }
         }
     }

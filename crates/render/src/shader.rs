@@ -140,6 +140,7 @@ pub fn constants(method: Method) -> String {
     s += &u("THICK_STEP_CELLS", march::THICK_STEP_CELLS as u32);
     s += &f("MAX_LEAD", march::MAX_LEAD);
     s += &f("FACE_CELL_TAU", march::FACE_CELL_TAU);
+    s += &f("CUT_PROBE_MM", march::CUT_PROBE_MM);
     s += &f("ENTRY_TAU_TOLERANCE", march::ENTRY_TAU_TOLERANCE);
     s += &u("ENTRY_MAX_BISECTIONS", march::ENTRY_MAX_BISECTIONS);
     s += &u("THICK_STEP_CUM", march::THICK_STEP_CELLS as u32 + 1);
@@ -188,7 +189,8 @@ fn loops(volumes: usize) -> String {
          fn last_exit(origin: vec3f, dir: vec3f) -> f32 {{\n    var t = 0.0;\n    var i: vec2f;\n{}    return t;\n}}\n\n\
          fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n\
          fn scattering_at(x: vec3f) -> vec4f {{\n    var m = vec4f(0.0);\n{}    return m;\n}}\n\n\
-         fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n\n{}",
+         fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n\n\
+         fn entry_faces(origin: vec3f, dir: vec3f) {{\n{}}}\n\n{}",
         each(&|k| format!(
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ r = vec2f(min(r.x, i.x), max(r.y, i.y)); }}\n"
         )),
@@ -200,6 +202,7 @@ fn loops(volumes: usize) -> String {
         each(&|k| format!(
             "    skip = min(skip, empty_distance_{k}(x, dir));\n    if skip == 0.0 {{ return 0.0; }}\n"
         )),
+        each(&|k| format!("    faces[{k}] = entry_face_{k}(origin, dir);\n")),
         sample_point(volumes),
     )
 }
@@ -216,13 +219,22 @@ fn sample_point(volumes: usize) -> String {
     };
     let declare = each(&|k| format!("    var vs{k}: VolumeSample;\n"));
     let dominant = each(&|k| format!("    dom = dominant(dom, vs{k});\n"));
+    // Twin: march::cut_face (the volume entered here with the most extinction at t
+    // whose matter begins at its face).
+    let cut = each(&|k| {
+        format!(
+            "        if vs{k}.valid && faces[{k}].x >= front && faces[{k}].x <= t && (!cut_found || vs{k}.material.sigma > cut_sigma) && volume_extinction_{k}(origin + (faces[{k}].x + CUT_PROBE_MM) * dir) > 0.0 {{\n            cut_found = true;\n            cut_sigma = vs{k}.material.sigma;\n            cut_t = faces[{k}].x;\n            cut_normal = faces[{k}].yzw;\n        }}\n"
+        )
+    });
     let emit = each(&|k| {
         format!(
             "    if vs{k}.valid {{ emitted += emit(vs{k}, source_{k}(x, vs{k}, -dir, light), shares); }}\n"
         )
     });
     format!(
-        "fn sample_point(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, carry: f32) -> PointSample {{
+        "fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in: f32, carry: f32) -> PointSample {{
+    var front = front_in;
+    var sigma_prev = sigma_prev_in;
     var x = origin + t * dir;
     var sigma = 0.0;
 {declare}    {{
@@ -232,10 +244,30 @@ fn sample_point(volumes: usize) -> String {
     if sigma_t <= 0.0 && sigma_prev <= 0.0 {{
         return empty;
     }}
-    let length = t - front;
+    var length = t - front;
     var dom: VolumeSample;
     dom.valid = false;
-{dominant}    let hint = light_ratio(dom, dir, scene.light_dir, carry);
+{dominant}    // A step that enters matter at a cut starts there, with the matter behind it, and
+    // attenuates the light as the cut's half-space does (march::shade_step).
+    var cut_found = false;
+    var cut = 0.0;
+    if sigma_prev * length <= THICK_STEP_TAU {{
+        var cut_sigma = 0.0;
+        var cut_t = 0.0;
+        var cut_normal = vec3f(0.0);
+{cut}        if cut_found {{
+            front = cut_t;
+            sigma_prev = extinction_at(origin + (cut_t + CUT_PROBE_MM) * dir);
+            length = t - front;
+            cut = half_space_ratio(cut_normal, dir, scene.light_dir);
+        }}
+    }}
+    if length <= 0.0 {{
+        return empty;
+    }}
+    let cut_lit = METHOD_SHADOWS && cut_found;
+    let carry_in = select(carry, cut, cut_lit);
+    let hint = select(light_ratio(dom, dir, scene.light_dir, carry_in), cut, cut_lit);
     let depth = step_depth(origin, dir, front, t, sigma_prev, sigma_t, hint);
     var xl: vec3f;
     var tau: f32;
@@ -277,12 +309,12 @@ fn sample_point(volumes: usize) -> String {
     dom.valid = false;
 {dominant}    let light = light_sample(xl, sigma);
     var rate = 0.0;
-    var next_carry = carry;
+    var next_carry = carry_in;
     if METHOD_SHADOWS && dom.valid {{
         let ratio = surface_ratio(dom, dir, scene.light_dir);
-        rate = in_step_rate(dom.surfaceness, ratio, sigma_step, carry);
+        rate = select(in_step_rate(dom.surfaceness, ratio, sigma_step, carry_in), sigma_step * cut, cut_lit);
         let entering = depth.valid && sigma_prev * length <= THICK_STEP_TAU;
-        if entering && ratio >= 0.0 {{
+        if entering && ratio >= 0.0 && !cut_lit {{
             next_carry = ratio;
         }}
     }}
