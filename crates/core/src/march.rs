@@ -166,34 +166,47 @@ pub struct MarchRay {
 /// How far (mm) past a cut [`cut_face`] looks for the matter the cut exposes.
 pub const CUT_PROBE_MM: f32 = 1e-3;
 
-/// Where the step `span = [front, t]` enters matter at a cut: the face by which it
-/// enters a volume's kept part ([`MarchRay::faces`]), when that volume has matter at `t`
-/// (`samples`, taken there) and right behind the face ([`CUT_PROBE_MM`]); the volume
-/// with the most extinction at `t` wins. Returns the face's `t` (mm) and outward unit
-/// normal. Twin: the generated `sample_point`'s `cut` (lumivol_render::shader).
+/// Where the step `span = [front, t)` enters matter at a cut, and the cut's outward
+/// unit normal: the faces by which it enters volumes' kept parts
+/// ([`MarchRay::faces`]) where that volume has matter at `t` (`samples`, taken there)
+/// and right behind the face ([`CUT_PROBE_MM`]). The step then starts at the first such
+/// face (no cut volume's matter is left out), and the normal is that of the volume with
+/// the most extinction at `t` (whose lit layer the step's light is). `None` as well when
+/// the matter in front of that face, seen at the step's front (`sigma_prev`) and just in
+/// front of the face, holds more than [`THICK_STEP_TAU`] optical depths: the step is
+/// then integrated whole. Twin: the generated `sample_point`'s `cut`
+/// (lumivol_render::shader).
 pub fn cut_face(
     scene: &PreparedScene,
     marched: &MarchRay,
     span: (f32, f32),
+    sigma_prev: f32,
     samples: &[Option<VolumeSample>],
 ) -> Option<(f32, Vec3)> {
     let ray = &marched.ray;
-    let mut best: Option<(f32, f32, Vec3)> = None;
+    let at = |t: f32| ray.origin + t * ray.dir;
+    let (mut start, mut best) = (f32::INFINITY, None::<(f32, Vec3)>);
     let entered = marched.faces.iter().zip(samples).zip(&scene.volumes);
     for ((face, vs), vol) in entered {
         let (Some((te, n)), Some(vs)) = (face, vs) else {
             continue;
         };
-        let sigma = vs.material.sigma;
-        if *te < span.0 || *te > span.1 || best.is_some_and(|(s, ..)| sigma <= s) {
+        if *te < span.0 || *te >= span.1 || volume_extinction(vol, at(te + CUT_PROBE_MM)) <= 0.0 {
             continue;
         }
-        let behind = ray.origin + (te + CUT_PROBE_MM) * ray.dir;
-        if volume_extinction(vol, behind) > 0.0 {
-            best = Some((sigma, *te, *n));
+        start = start.min(*te);
+        let sigma = vs.material.sigma;
+        if best.is_none_or(|(s, _)| sigma > s) {
+            best = Some((sigma, *n));
         }
     }
-    best.map(|(_, te, n)| (te, n))
+    let (_, normal) = best?;
+    let gap = start - span.0;
+    let thick = |sigma: f32| sigma * gap > THICK_STEP_TAU;
+    if gap > 0.0 && (thick(sigma_prev) || thick(extinction_at(scene, at(start - CUT_PROBE_MM)))) {
+        return None;
+    }
+    Some((start, normal))
 }
 
 /// Samples every volume at `x` into `samples` (one entry per volume) and returns the
@@ -418,14 +431,10 @@ pub fn shade_step(
         tau: 0.0,
         carry,
     };
-    // A step that enters matter at a cut (from thin matter) starts at the cut, with the
-    // matter behind it (not a ramp from the empty side), and attenuates the light as the
-    // cut's half-space does; deeper steps fall back on that. What thin matter of other
-    // volumes lies in front of the cut in the same step is left out (< THICK_STEP_TAU).
-    let face = match sigmas.0 * (span.1 - span.0) <= THICK_STEP_TAU {
-        true => cut_face(scene, marched, span, samples),
-        false => None,
-    };
+    // A step that enters matter at a cut starts at the cut, with the matter behind it
+    // (not a ramp from the empty side), and attenuates the light as the cut's
+    // half-space does; deeper steps fall back on that.
+    let face = cut_face(scene, marched, span, sigmas.0, samples);
     let (span, sigmas) = match face {
         Some((te, _)) => {
             let behind = extinction_at(scene, ray.origin + (te + CUT_PROBE_MM) * ray.dir);
@@ -435,9 +444,6 @@ pub fn shade_step(
     };
     let (front, t) = span;
     let length = t - front;
-    if length <= 0.0 {
-        return empty;
-    }
     let cut = face
         .filter(|_| method.shadows())
         .map(|(_, n)| half_space_ratio(n, ray.dir, scene.light_dir));

@@ -15,7 +15,8 @@ use crate::transfer::classify;
 /// The interval `[t_enter, t_exit]` (mm) where `ray` is inside the volume's box
 /// `[box_lo, box_hi]` in index space (`[-0.5, n-0.5]³` uncropped) and on the kept side
 /// of its clip planes, or `None` when it misses, the box lies behind or the planes cut
-/// all of it: a clipped part is neither marched nor crossed by shadow rays.
+/// all of it: a clipped part holds no sample of this volume's interval, and
+/// [`empty_distance`] jumps rays out of it.
 #[inline]
 pub fn ray_box(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, f32)> {
     let (t0, t1, _) = box_span(vol, ray)?;

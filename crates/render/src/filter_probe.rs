@@ -44,7 +44,8 @@ fn main(@builtin(local_invocation_index) i: u32) {
 /// Whether u8 volumes should be stored as `r16unorm` on `device`: true when it has
 /// TEXTURE_FORMAT_16BIT_NORM and its `r8unorm` blends differ from its `r16unorm`
 /// blends of the same texels by more than [`TOLERANCE`]. A probe that cannot run (a
-/// lost device) answers false: the renderer then keeps `r8unorm`, its former choice.
+/// validation error, a lost device) answers false: the renderer then keeps `r8unorm`,
+/// its former choice.
 pub fn widen_u8(device: &wgpu::Device, queue: &wgpu::Queue, sampler: &wgpu::Sampler) -> bool {
     if !device
         .features()
@@ -52,10 +53,14 @@ pub fn widen_u8(device: &wgpu::Device, queue: &wgpu::Queue, sampler: &wgpu::Samp
     {
         return false;
     }
-    match blends(device, queue, sampler) {
-        Some(pairs) => pairs.iter().any(|[a, b]| (a - b).abs() > TOLERANCE),
-        None => false,
+    // Errors in making the probe's objects go to this scope, not to the device's
+    // uncaptured-error handler (which panics by default).
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let pairs = blends(device, queue, sampler);
+    if pollster::block_on(scope.pop()).is_some() {
+        return false;
     }
+    pairs.is_some_and(|p| p.iter().any(|[a, b]| (a - b).abs() > TOLERANCE))
 }
 
 /// The (8-bit, 16-bit) blends of a ramp from 0 to 1 at [`SAMPLES`] positions.

@@ -219,11 +219,11 @@ fn sample_point(volumes: usize) -> String {
     };
     let declare = each(&|k| format!("    var vs{k}: VolumeSample;\n"));
     let dominant = each(&|k| format!("    dom = dominant(dom, vs{k});\n"));
-    // Twin: march::cut_face (the volume entered here with the most extinction at t
-    // whose matter begins at its face).
+    // Twin: march::cut_face (the first face entered here whose volume has matter at t
+    // and behind it; the normal of the one with the most extinction at t).
     let cut = each(&|k| {
         format!(
-            "        if vs{k}.valid && faces[{k}].x >= front && faces[{k}].x <= t && (!cut_found || vs{k}.material.sigma > cut_sigma) && volume_extinction_{k}(origin + (faces[{k}].x + CUT_PROBE_MM) * dir) > 0.0 {{\n            cut_found = true;\n            cut_sigma = vs{k}.material.sigma;\n            cut_t = faces[{k}].x;\n            cut_normal = faces[{k}].yzw;\n        }}\n"
+            "    if vs{k}.valid && faces[{k}].x >= front && faces[{k}].x < t && volume_extinction_{k}(origin + (faces[{k}].x + CUT_PROBE_MM) * dir) > 0.0 {{\n        cut_t = min(cut_t, faces[{k}].x);\n        if !cut_found || vs{k}.material.sigma > cut_sigma {{\n            cut_sigma = vs{k}.material.sigma;\n            cut_normal = faces[{k}].yzw;\n        }}\n        cut_found = true;\n    }}\n"
         )
     });
     let emit = each(&|k| {
@@ -250,20 +250,23 @@ fn sample_point(volumes: usize) -> String {
 {dominant}    // A step that enters matter at a cut starts there, with the matter behind it, and
     // attenuates the light as the cut's half-space does (march::shade_step).
     var cut_found = false;
-    var cut = 0.0;
-    if sigma_prev * length <= THICK_STEP_TAU {{
-        var cut_sigma = 0.0;
-        var cut_t = 0.0;
-        var cut_normal = vec3f(0.0);
-{cut}        if cut_found {{
-            front = cut_t;
-            sigma_prev = extinction_at(origin + (cut_t + CUT_PROBE_MM) * dir);
-            length = t - front;
-            cut = half_space_ratio(cut_normal, dir, scene.light_dir);
+    var cut_sigma = 0.0;
+    var cut_t = BIG;
+    var cut_normal = vec3f(0.0);
+{cut}    if cut_found {{
+        // Matter in front of the face, seen at the front and just in front of it.
+        let gap = cut_t - front;
+        let before = extinction_at(origin + (cut_t - CUT_PROBE_MM) * dir);
+        if gap > 0.0 && (sigma_prev * gap > THICK_STEP_TAU || before * gap > THICK_STEP_TAU) {{
+            cut_found = false;
         }}
     }}
-    if length <= 0.0 {{
-        return empty;
+    var cut = 0.0;
+    if cut_found {{
+        front = cut_t;
+        sigma_prev = extinction_at(origin + (cut_t + CUT_PROBE_MM) * dir);
+        length = t - front;
+        cut = half_space_ratio(cut_normal, dir, scene.light_dir);
     }}
     let cut_lit = METHOD_SHADOWS && cut_found;
     let carry_in = select(carry, cut, cut_lit);

@@ -64,14 +64,12 @@ pub fn upload(
         }
     };
     let (format, bytes, texel): (wgpu::TextureFormat, Vec<u8>, TexelMap) = match &data.voxels {
-        Voxels::U8(v) if widen_u8 && norm16 => {
-            let u: Vec<u16> = v.iter().map(|&x| u16::from(x) * 257).collect();
-            (
-                wgpu::TextureFormat::R16Unorm,
-                bytemuck::cast_slice(&u).to_vec(),
-                TexelMap { a: 255.0, b: 0.0 },
-            )
-        }
+        Voxels::U8(v) if widen_u8 && norm16 => (
+            wgpu::TextureFormat::R16Unorm,
+            // x · 257 = x in both bytes: the same fraction of full scale, endian-free.
+            v.iter().flat_map(|&x| [x, x]).collect(),
+            TexelMap { a: 255.0, b: 0.0 },
+        ),
         Voxels::U8(v) => (
             wgpu::TextureFormat::R8Unorm,
             v.clone(),
