@@ -91,32 +91,27 @@ fn entry_face_SLOT(origin: vec3f, dir: vec3f) -> vec4f {
     var n = select(vec3f(0.0), g / length(g), length(g) > 0.0);
     // The planes unrolled, without a loop (llvmpipe's loops share one budget).
     if (scene.clip_mask & (1u << u32(SLOT))) != 0u {
-        let p = scene.clip_planes;
-        let h = vec4f(origin, 1.0);
-        let at_origin = vec4f(dot(p[0], h), dot(p[1], h), dot(p[2], h), dot(p[3], h));
-        let rate = vec4f(dot(p[0].xyz, dir), dot(p[1].xyz, dir), dot(p[2].xyz, dir), dot(p[3].xyz, dir));
-        let flat = abs(rate) < vec4f(1e-12);
-        if any(flat & (at_origin < vec4f(0.0))) {
+        let c = plane_crossings(origin, dir);
+        if c.blocked {
             return none;
         }
-        let crossing = -at_origin / select(rate, vec4f(1.0), flat);
-        let exits = select(vec4f(BIG), crossing, !flat & (rate < vec4f(0.0)));
+        let exits = select(vec4f(BIG), c.t, c.exits);
         t1 = min(t1, min(min(exits.x, exits.y), min(exits.z, exits.w)));
-        let enters = !flat & (rate > vec4f(0.0));
-        if enters.x && crossing.x > t0 {
-            t0 = crossing.x;
+        let p = scene.clip_planes;
+        if c.enters.x && c.t.x > t0 {
+            t0 = c.t.x;
             n = -p[0].xyz;
         }
-        if enters.y && crossing.y > t0 {
-            t0 = crossing.y;
+        if c.enters.y && c.t.y > t0 {
+            t0 = c.t.y;
             n = -p[1].xyz;
         }
-        if enters.z && crossing.z > t0 {
-            t0 = crossing.z;
+        if c.enters.z && c.t.z > t0 {
+            t0 = c.t.z;
             n = -p[2].xyz;
         }
-        if enters.w && crossing.w > t0 {
-            t0 = crossing.w;
+        if c.enters.w && c.t.w > t0 {
+            t0 = c.t.w;
             n = -p[3].xyz;
         }
     }

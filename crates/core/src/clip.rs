@@ -109,29 +109,53 @@ pub fn keeps(planes: &[Vec4], x: Vec3) -> bool {
     planes.iter().all(|e| e.dot(x.extend(1.0)) >= 0.0)
 }
 
+/// How a ray meets one clip plane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Crossing {
+    /// It crosses onto the kept side at this `t` (mm).
+    Enters(f32),
+    /// It crosses onto the removed side at this `t` (mm).
+    Exits(f32),
+    /// It runs parallel to the plane, on the kept side or not.
+    Parallel {
+        /// Whether it runs on the kept side.
+        kept: bool,
+    },
+}
+
+/// How the ray `origin + t·dir` meets each plane (`equation`s of
+/// [`ClipPlane::equation`]), in order. Twin: clip.wgsl `plane_crossings`.
+#[inline]
+pub fn plane_crossings(
+    planes: &[Vec4],
+    origin: Vec3,
+    dir: Vec3,
+) -> impl Iterator<Item = Crossing> + '_ {
+    planes.iter().map(move |e| {
+        // Signed distance e·(origin + t·dir, 1) = at_origin + t·rate.
+        let at_origin = e.dot(origin.extend(1.0));
+        let rate = e.truncate().dot(dir);
+        match rate {
+            r if r.abs() < 1e-12 => Crossing::Parallel {
+                kept: at_origin >= 0.0,
+            },
+            r if r > 0.0 => Crossing::Enters(-at_origin / r),
+            r => Crossing::Exits(-at_origin / r),
+        }
+    })
+}
+
 /// The part of the ray interval `t = (t_enter, t_exit)` (mm along `origin + t·dir`) that
 /// lies on the kept side of every plane (`equation`s of [`ClipPlane::equation`]); empty
 /// (enter ≥ exit) when none does. The kept region is an intersection of half-spaces, so
 /// along a ray it is one interval. Twin: clip.wgsl `clip_interval_SLOT`.
 #[inline]
 pub fn clip_interval(planes: &[Vec4], origin: Vec3, dir: Vec3, t: (f32, f32)) -> (f32, f32) {
-    planes.iter().fold(t, |(t0, t1), e| {
-        // Signed distance e·(origin + t·dir, 1) = at_origin + t·rate.
-        let at_origin = e.dot(origin.extend(1.0));
-        let rate = e.truncate().dot(dir);
-        if rate.abs() < 1e-12 {
-            return if at_origin < 0.0 {
-                (1.0, 0.0)
-            } else {
-                (t0, t1)
-            };
-        }
-        let crossing = -at_origin / rate;
-        if rate > 0.0 {
-            (t0.max(crossing), t1)
-        } else {
-            (t0, t1.min(crossing))
-        }
+    plane_crossings(planes, origin, dir).fold(t, |(t0, t1), c| match c {
+        Crossing::Enters(c) => (t0.max(c), t1),
+        Crossing::Exits(c) => (t0, t1.min(c)),
+        Crossing::Parallel { kept: true } => (t0, t1),
+        Crossing::Parallel { kept: false } => (1.0, 0.0),
     })
 }
 

@@ -7,7 +7,7 @@
 use glam::Vec3;
 
 use crate::camera::Ray;
-use crate::clip::clip_interval;
+use crate::clip::{Crossing, clip_interval, plane_crossings};
 use crate::majorant::{BRICK, majorant_lookup};
 use crate::prepared::{PreparedScene, PreparedVolume};
 use crate::transfer::classify;
@@ -34,11 +34,11 @@ pub fn entry_face(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, Vec3)> {
     let (t0, t1, face) = box_span(vol, ray)?;
     // Normals go from index to world space by the gradient's matrix.
     let mut entry = (t0, (vol.gradient_to_world * face).normalize_or_zero());
-    let all = (f32::NEG_INFINITY, f32::INFINITY);
-    for e in &vol.clip {
-        let crossing = clip_interval(&[*e], ray.origin, ray.dir, all).0;
-        if crossing > entry.0 {
-            entry = (crossing, -e.truncate());
+    for (c, e) in plane_crossings(&vol.clip, ray.origin, ray.dir).zip(&vol.clip) {
+        if let Crossing::Enters(t) = c
+            && t > entry.0
+        {
+            entry = (t, -e.truncate());
         }
     }
     let (t0, t1) = clip_interval(&vol.clip, ray.origin, ray.dir, (t0, t1));
