@@ -21,6 +21,7 @@ use lumivol_core::clip::{ClipPlane, CropBox};
 use lumivol_core::compare::compare;
 use lumivol_core::demo::{demo_scene, marschner_lobb_volume, shell_volume};
 use lumivol_core::march::{Method, render};
+use lumivol_core::path::{PathImage, PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::transfer::TransferFunction;
 use lumivol_core::volume::{VolumeData, Voxels};
@@ -450,4 +451,170 @@ fn view_changes_match_a_fresh_upload() {
             );
         }
     }
+}
+
+/// The summed rgb radiance of an estimate over all pixels, and that sum's variance
+/// (the squared standard errors add).
+fn summed(p: &PathImage) -> (f64, f64) {
+    let (mut s, mut v) = (0.0, 0.0);
+    for (m, e) in p.mean.pixels.iter().zip(&p.std_err.pixels) {
+        for c in 0..3 {
+            s += m[c] as f64;
+            v += (e[c] as f64).powi(2);
+        }
+    }
+    (s, v)
+}
+
+/// The share of signal pixels (alpha > 0 on either side) whose rgb means differ by
+/// less than 4 combined standard errors in every channel.
+fn share_within_4_sigma(a: &PathImage, b: &PathImage) -> f64 {
+    let (mut n, mut ok) = (0usize, 0usize);
+    for i in 0..a.mean.pixels.len() {
+        let (ma, mb) = (a.mean.pixels[i], b.mean.pixels[i]);
+        if ma[3] <= 0.0 && mb[3] <= 0.0 {
+            continue;
+        }
+        n += 1;
+        let within = (0..3).all(|c| {
+            let d = (ma[c] - mb[c]).abs() as f64;
+            let se = ((a.std_err.pixels[i][c] as f64).powi(2)
+                + (b.std_err.pixels[i][c] as f64).powi(2))
+            .sqrt();
+            d <= 4.0 * se
+        });
+        ok += within as usize;
+    }
+    ok as f64 / n.max(1) as f64
+}
+
+/// How far the GPU path tracer may be from the CPU's when both trace the same streams:
+/// paths part only where the texture filter or f32 rounding flips a decision. Measured
+/// on llvmpipe (2026-12-18) on the four scenes below: 4·10⁻⁷ … 6·10⁻⁵ with single
+/// scattering, 3·10⁻⁵ … 1.8·10⁻³ with all orders.
+const SAME_STREAMS_REL_RMSE: f64 = 0.01;
+
+/// The GPU path tracer against the CPU's in distribution, with independent streams
+/// (the CPU's seed differs), on the fixed scenes with one volume, the flipped and
+/// anisotropic pair, the nested and the disjoint pair, single scattering and all
+/// orders: the summed radiance within 4 combined standard errors and within 1 %, and
+/// at least 99 % of signal pixels within 4 combined standard errors (measured on
+/// llvmpipe at 32×24 and 256 spp, 2026-12-18: sums −0.86 … +0.66 %, at most 2.3
+/// standard errors; every signal pixel within 4). With the same seed the two trace
+/// the same streams and give nearly the same image ([`SAME_STREAMS_REL_RMSE`]).
+#[test]
+fn gpu_path_tracer_agrees_with_the_cpu_in_distribution() {
+    let ctx = context();
+    let (w, h, spp) = (32, 24, 256);
+    let keep = [
+        "one volume",
+        "pair (spacings, flipped x)",
+        "nested",
+        "disjoint",
+    ];
+    for (name, scene) in scenes().into_iter().filter(|(n, _)| keep.contains(n)) {
+        let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+        renderer.set_scene(&scene).unwrap();
+        for max_depth in [1, 0] {
+            let gpu = renderer.render_path_image(spp, max_depth, w, h).unwrap();
+            let ps = PathSettings { spp, max_depth };
+            let cpu_path = |seed: u32| {
+                let mut s = scene.clone();
+                s.settings.seed = seed;
+                render_path(&PreparedScene::new(&s), ps, w, h, &|_| {})
+            };
+            let cpu = cpu_path(scene.settings.seed ^ 0x9e37_79b9);
+            let ((sg, vg), (sc, vc)) = (summed(&gpu), summed(&cpu));
+            let se = (vg + vc).sqrt();
+            let share = share_within_4_sigma(&gpu, &cpu);
+            println!(
+                "{name}, max_depth {max_depth}: sums GPU {sg:.3} CPU {sc:.3} ({:+.2} %, {:.1} SE), \
+                 {:.2} % of pixels within 4 SE",
+                100.0 * (sg / sc - 1.0),
+                (sg - sc).abs() / se,
+                100.0 * share
+            );
+            assert!((sg - sc).abs() <= 4.0 * se, "{name} {max_depth}: sums");
+            assert!((sg - sc).abs() <= 0.01 * sc, "{name} {max_depth}: sums");
+            assert!(share >= 0.99, "{name} {max_depth}: {share}");
+            let same = cpu_path(scene.settings.seed);
+            let c = compare(&gpu.mean, &same.mean, false).unwrap();
+            println!(
+                "{name}, max_depth {max_depth}, same streams: relRMSE {:.2e}",
+                c.rel_rmse
+            );
+            assert!(
+                c.rel_rmse < SAME_STREAMS_REL_RMSE,
+                "{name} {max_depth}: {c:?}"
+            );
+        }
+    }
+}
+
+/// Accumulation is exact: four calls of 8 paths per pixel equal one render of 32 (the
+/// same streams in the same order), a reset clears the sums and a new scene restarts
+/// them.
+#[test]
+fn gpu_path_accumulation_is_exact_and_restarts() {
+    let ctx = context();
+    let (w, h) = (24, 16);
+    let scene = demo_scene("pair").unwrap();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    renderer.set_scene(&scene).unwrap();
+    let once = renderer.render_path_image(32, 0, w, h).unwrap();
+    let tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("path target"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = tex.create_view(&Default::default());
+    let frame = RenderTarget {
+        view: &view,
+        format: wgpu::TextureFormat::Rgba32Float,
+        width: w,
+        height: h,
+    };
+    let accumulate = |r: &mut Renderer, spp: u32| {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        let total = r.accumulate_path(&mut enc, &frame, spp, 0).unwrap();
+        ctx.queue.submit([enc.finish()]);
+        total
+    };
+    renderer.reset_path();
+    assert_eq!(renderer.path_spp(), 0);
+    assert!(renderer.read_path().unwrap().is_none());
+    let totals: Vec<u32> = (0..4).map(|_| accumulate(&mut renderer, 8)).collect();
+    assert_eq!(totals, [8, 16, 24, 32]);
+    let four = renderer.read_path().unwrap().unwrap();
+    assert_eq!(four.mean, once.mean);
+    assert_eq!(four.std_err, once.std_err);
+    // The target holds the running mean.
+    let shown = read_texture(&ctx.device, &ctx.queue, &tex).unwrap();
+    let first: [f32; 4] = bytemuck::pod_read_unaligned(&shown[..16]);
+    assert_eq!(first, once.mean.pixels[0]);
+    // A reset, then 8: the first 8 streams again.
+    let eight = renderer.render_path_image(8, 0, w, h).unwrap();
+    renderer.reset_path();
+    assert_eq!(accumulate(&mut renderer, 8), 8);
+    assert_eq!(renderer.read_path().unwrap().unwrap().mean, eight.mean);
+    // Setting a scene (here a moved light) restarts the sums.
+    let mut moved = scene.clone();
+    moved.light.direction = [0.3, -0.6, 0.7];
+    renderer.set_scene(&moved).unwrap();
+    assert_eq!(renderer.path_spp(), 0);
+    assert_eq!(accumulate(&mut renderer, 8), 8);
+    assert_ne!(renderer.read_path().unwrap().unwrap().mean, eight.mean);
+    // Absurd sample counts are refused.
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    assert!(renderer.accumulate_path(&mut enc, &frame, 0, 0).is_err());
+    assert!(renderer.render_path_image(0, 0, w, h).is_err());
 }

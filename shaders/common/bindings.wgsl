@@ -40,7 +40,8 @@ struct Scene {
     max_albedo: f32,
     // Bit i set: the clip planes cut volume slot i.
     clip_mask: u32,
-    _pad2: u32,
+    // The path tracer's scattering events per path (0: unlimited).
+    max_depth: u32,
     // xyz: offset in units of the scatter radius; w: distance falloff.
     pattern: array<vec4f, 15>,
     // Plane equations (unit normal, -normal·point): kept where dot(plane, (x, 1)) >= 0.
@@ -65,7 +66,8 @@ struct Volume {
     majorant_offset: u32,
     lut_offset: u32,
     bricks: vec3u,
-    _pad: u32,
+    // How far (mm) a majorant brick's bound reaches (lumivol_core::majorant::MajorantGrid).
+    reach_mm: f32,
     // The index box holding its matter: the grid's cells, or the part its crop keeps.
     box_lo: vec3f,
     _pad_lo: f32,
@@ -112,6 +114,20 @@ struct MarchState {
 // One per pixel, x fastest, cleared to zeros at the start of a frame of several
 // dispatches; a frame of one dispatch neither reads nor writes it.
 @group(0) @binding(16) var<storage, read_write> march_states: array<MarchState>;
+
+// A pixel's path-tracing sums over its `count` paths so far (rgb radiance and the
+// collision indicator): the mean and the standard error follow from them. Cleared when
+// the accumulation restarts (lumivol_render::Renderer::accumulate_path).
+struct PathSum {
+    sum: vec4f,
+    sum2: vec4f,
+    count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+@group(0) @binding(17) var<storage, read_write> path_sums: array<PathSum>;
 
 // A transfer-function lookup. Twin: lumivol_core::transfer::Material.
 struct Material {

@@ -1,5 +1,11 @@
 // The per-brick extinction bound. Twin: lumivol_core::majorant.
 
+// Twin: MajorantGrid::out_of_reach: index point `p` lies beyond every brick's reach
+// (no sample near it can hold matter).
+fn out_of_reach(dims: vec3f, p: vec3f) -> bool {
+    return any(p < vec3f(-0.5 - REACH_VOXELS)) || any(p > dims - 0.5 + REACH_VOXELS);
+}
+
 #per_volume
 
 fn majorant_lookup_SLOT(p: vec3f) -> f32 {

@@ -5,6 +5,7 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use clap::Args;
 use lumivol_core::march::{Method, render};
+use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
 use lumivol_render::{GpuContext, Renderer, TimeSource};
 use serde_json::json;
@@ -16,7 +17,8 @@ use crate::render_cmd::{Backend, rayon_threads};
 pub struct BenchArgs {
     #[command(flatten)]
     scene: SceneArgs,
-    /// Comma-separated methods to time, in order (default: all of phong, l1, l2-paper, l2).
+    /// Comma-separated methods to time, in order (default: all of phong, l1, l2-paper, l2);
+    /// `path` times the path tracer per path per pixel (all orders, one path a frame).
     #[arg(long, value_delimiter = ',')]
     methods: Vec<String>,
     /// Where to render.
@@ -53,15 +55,19 @@ pub fn stats(ms: &[f64]) -> (f64, f64, f64) {
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
-    let methods = match args.methods.is_empty() {
-        true => Method::ALL.to_vec(),
+    let methods: Vec<Option<Method>> = match args.methods.is_empty() {
+        true => Method::ALL.iter().map(|&m| Some(m)).collect(),
         false => args
             .methods
             .iter()
-            .map(|m| {
-                Method::from_name(m.trim()).ok_or_else(|| {
-                    anyhow::anyhow!("--methods: unknown method {m:?}; use {}", Method::names())
-                })
+            .map(|m| match m.trim() {
+                "path" => Ok(None),
+                name => Method::from_name(name).map(Some).ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "--methods: unknown method {m:?}; use {}, path",
+                        Method::names()
+                    )
+                }),
             })
             .collect::<Result<Vec<_>>>()?,
     };
@@ -104,8 +110,27 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let prepared = PreparedScene::new(&scene);
 
     for method in methods {
-        let (times, source, adapter) = match &mut gpu {
-            Some((ctx, r)) => {
+        let (times, source, adapter) = match (&mut gpu, method) {
+            (Some((ctx, r)), None) => {
+                let t = r.time_path_frames(w, h, args.warmup, args.frames)?;
+                (t, "wall", ctx.adapter_name())
+            }
+            (None, None) => {
+                let ps = PathSettings {
+                    spp: 1,
+                    max_depth: 0,
+                };
+                let mut t = Vec::new();
+                for i in 0..args.warmup + args.frames {
+                    let start = Instant::now();
+                    render_path(&prepared, ps, w, h, &|_| {});
+                    if i >= args.warmup {
+                        t.push(start.elapsed().as_secs_f64() * 1e3);
+                    }
+                }
+                (t, "wall", format!("cpu ({} threads)", rayon_threads()))
+            }
+            (Some((ctx, r)), Some(method)) => {
                 let (t, s) = r.time_frames(method, w, h, args.warmup, args.frames)?;
                 (
                     t,
@@ -117,7 +142,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
                     ctx.adapter_name(),
                 )
             }
-            None => {
+            (None, Some(method)) => {
                 let mut t = Vec::new();
                 for i in 0..args.warmup + args.frames {
                     let start = Instant::now();
@@ -134,7 +159,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
         println!(
             "{}",
             json!({
-                "method": method.name(),
+                "method": method.map_or("path", |m| m.name()),
+                // The path tracer's frame is one path per pixel (all orders).
+                "spp_per_frame": method.is_none().then_some(1),
                 "backend": if gpu.is_some() { "gpu" } else { "cpu" },
                 "adapter": adapter,
                 "size": [w, h],

@@ -84,9 +84,6 @@ pub struct RenderArgs {
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
-    if args.backend == Backend::Gpu && args.method == MethodArg::Path {
-        bail!("--method path runs on the CPU only; use --backend cpu");
-    }
     let ext = args
         .out
         .extension()
@@ -119,23 +116,28 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let (w, h) = args.size;
     let volumes = scene.volumes.iter().filter(|v| v.visible).count();
     if args.backend == Backend::Gpu {
-        let method = to_method(args.method).expect("path refused above");
         let ctx = GpuContext::new()?;
         let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
         renderer.set_scene(&scene)?;
         let start = Instant::now();
-        let image = renderer.render_image(method, w, h)?;
+        let (image, path) = match to_method(args.method) {
+            Some(method) => (renderer.render_image(method, w, h)?, None),
+            None => {
+                let p = renderer.render_path_image(args.spp, args.max_depth, w, h)?;
+                (p.mean.clone(), Some(p))
+            }
+        };
         let ms = start.elapsed().as_secs_f64() * 1e3;
-        image.save_displayed(&args.out, &scene.display)?;
-        let line = json!({
+        let mut line = json!({
             "out": args.out.display().to_string(),
-            "method": method.name(),
+            "method": to_method(args.method).map_or("path", |m| m.name()),
             "backend": "gpu",
             "adapter": ctx.adapter_name(),
             "size": [w, h],
             "volumes": volumes,
             "render_ms": (ms * 10.0).round() / 10.0,
         });
+        write_outputs(&args, &scene, &image, path.as_ref(), &mut line)?;
         println!("{line}");
         return Ok(());
     }
@@ -143,29 +145,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let bar = progress_bar(h as u64);
     let tick = |rows: u32| bar.set_position(rows as u64);
     let start = Instant::now();
-    let (image, std_err) = match args.method {
-        MethodArg::Path => {
+    let (image, path) = match to_method(args.method) {
+        None => {
             let ps = PathSettings {
                 spp: args.spp,
                 max_depth: args.max_depth,
             };
             let r = render_path(&prepared, ps, w, h, &tick);
-            (r.mean, Some(r.std_err))
+            (r.mean.clone(), Some(r))
         }
-        m => {
-            let method = to_method(m).expect("path handled above");
-            (render(&prepared, method, w, h, &tick), None)
-        }
+        Some(method) => (render(&prepared, method, w, h, &tick), None),
     };
     let ms = start.elapsed().as_secs_f64() * 1e3;
     bar.finish_and_clear();
-    image.save_displayed(&args.out, &scene.display)?;
-    if let Some(p) = &args.std_err_out {
-        match &std_err {
-            Some(e) => e.save(p)?,
-            None => bail!("--std-err-out is only produced by --method path"),
-        }
-    }
     let method = to_method(args.method).map_or("path", |m| m.name());
     let mut line = json!({
             "out": args.out.display().to_string(),
@@ -176,28 +168,34 @@ pub fn run(args: RenderArgs) -> Result<()> {
             "render_ms": (ms * 10.0).round() / 10.0,
             "threads": rayon_threads(),
     });
-    if let Some(e) = &std_err {
-        // The tracer's own noise relative to its signal, over pixels with signal.
-        line["spp"] = json!(args.spp);
-        line["max_depth"] = json!(args.max_depth);
-        line["rel_std_err"] = json!(relative_noise(&image, e));
-    }
+    write_outputs(&args, &scene, &image, path.as_ref(), &mut line)?;
     println!("{line}");
     Ok(())
 }
 
-/// `rms(standard error) / rms(mean)` over the rgb of pixels with alpha > 0.
-fn relative_noise(mean: &lumivol_core::Image, err: &lumivol_core::Image) -> f64 {
-    let (mut e2, mut m2) = (0.0f64, 0.0f64);
-    for (m, e) in mean.pixels.iter().zip(&err.pixels) {
-        if m[3] > 0.0 {
-            for c in 0..3 {
-                e2 += (e[c] as f64).powi(2);
-                m2 += (m[c] as f64).powi(2);
-            }
+/// Writes the image (and the path tracer's standard error when asked for) and adds the
+/// path tracer's fields to the JSON line: the same on both backends.
+fn write_outputs(
+    args: &RenderArgs,
+    scene: &lumivol_core::Scene,
+    image: &lumivol_core::Image,
+    path: Option<&lumivol_core::path::PathImage>,
+    line: &mut serde_json::Value,
+) -> Result<()> {
+    image.save_displayed(&args.out, &scene.display)?;
+    if let Some(p) = &args.std_err_out {
+        match path {
+            Some(r) => r.std_err.save(p)?,
+            None => bail!("--std-err-out is only produced by --method path"),
         }
     }
-    if m2 > 0.0 { (e2 / m2).sqrt() } else { 0.0 }
+    if let Some(r) = path {
+        // The tracer's own noise relative to its signal, over pixels with signal.
+        line["spp"] = json!(args.spp);
+        line["max_depth"] = json!(args.max_depth);
+        line["rel_std_err"] = json!(r.relative_noise());
+    }
+    Ok(())
 }
 
 pub fn to_method(m: MethodArg) -> Option<Method> {

@@ -271,6 +271,28 @@ pub fn run(args: StudyArgs) -> Result<()> {
                 free,
             ));
         }
+        // The same on the GPU (the same seed, so the same streams): the equal-error
+        // figure on one device.
+        renderer.set_scene(&path_scene)?;
+        for spp in [1u32, 4, 16] {
+            let start = Instant::now();
+            let r = renderer.render_path_image(spp, 0, w, h)?;
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            let (a, b) = (
+                compare(&r.mean, gt_ms, true)?,
+                compare(&r.mean, gt_ss, true)?,
+            );
+            let free = (truth_ms.noise_free(&r.mean)?, truth_ss.noise_free(&r.mean)?);
+            rows.push(Row::new(
+                &name,
+                format!("path-{spp}spp (gpu)"),
+                (0.0, 0.0, 0),
+                ms,
+                (&a, &b),
+                &a,
+                free,
+            ));
+        }
         strip(
             gt_ms,
             gt_ss,
@@ -305,7 +327,8 @@ fn decade_label(v: f64) -> String {
 }
 
 /// How many path-tracer samples reach L2's error at its default setting (step 0.5 mm, 15
-/// scatter samples), from the 16-spp point and error ∝ 1/√spp, and the time ratio.
+/// scatter samples), from the 16-spp point and error ∝ 1/√spp, and the time ratio: for
+/// the path tracer on the CPU and on the GPU (the same device as L2).
 fn equal_error(rows: &[Row], scene: &str) -> String {
     let l2 = rows.iter().find(|r| {
         r.scene == scene
@@ -313,22 +336,25 @@ fn equal_error(rows: &[Row], scene: &str) -> String {
             && r.scatter_samples == 15
             && r.step_mm == strip_step(false)
     });
-    let p16 = rows
-        .iter()
-        .find(|r| r.scene == scene && r.method.starts_with("path-16spp"));
-    match (l2, p16) {
-        (Some(l2), Some(p)) if l2.rel_ms > 0.0 => {
-            let spp = 16.0 * (p.rel_ms / l2.rel_ms).powi(2);
-            let ms = p.ms * spp / 16.0;
-            format!(
-                "{scene}: L2 (default) relRMSE {:.1} % in {:.1} ms (GPU); the path tracer reaches it at about {spp:.1} spp, {ms:.1} ms (CPU): L2 time / path time = {:.2}",
-                100.0 * l2.rel_ms,
-                l2.ms,
-                l2.ms / ms
-            )
+    let figure = |device: &str| {
+        let p16 = rows
+            .iter()
+            .find(|r| r.scene == scene && r.method == format!("path-16spp ({device})"));
+        match (l2, p16) {
+            (Some(l2), Some(p)) if l2.rel_ms > 0.0 => {
+                let spp = 16.0 * (p.rel_ms / l2.rel_ms).powi(2);
+                let ms = p.ms * spp / 16.0;
+                format!(
+                    "{scene}: L2 (default) relRMSE {:.1} % in {:.1} ms (GPU); the path tracer reaches it at about {spp:.1} spp, {ms:.1} ms ({device}): path time / L2 time = {:.1}",
+                    100.0 * l2.rel_ms,
+                    l2.ms,
+                    ms / l2.ms
+                )
+            }
+            _ => format!("{scene}: no equal-error figure (needs the default-setting L2 row)"),
         }
-        _ => format!("{scene}: no equal-error figure (needs the default-setting L2 row)"),
-    }
+    };
+    format!("{}\n{}", figure("cpu"), figure("gpu"))
 }
 
 fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
@@ -423,7 +449,7 @@ fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
         .y_label_formatter(&|v| format!("{:.0} %", 100.0 * v))
         .x_labels(4)
         .x_label_formatter(&|v| decade_label(*v))
-        .x_desc("frame time, ms (GPU for the interactive methods, CPU for the path tracer)")
+        .x_desc("frame time, ms (the interactive methods on the GPU; the path tracer on both)")
         .y_desc("relRMSE")
         .draw()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -440,11 +466,17 @@ fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
         .enumerate()
         .map(|(i, m)| (m.name().to_string(), PALETTE[i % PALETTE.len()]))
         .collect();
-    series.push(("path".into(), RGBColor(120, 120, 120)));
+    series.push(("path (cpu)".into(), RGBColor(120, 120, 120)));
+    series.push(("path (gpu)".into(), RGBColor(20, 20, 20)));
     for (m, col) in series {
         let points: Vec<(f64, f64)> = pts
             .iter()
-            .filter(|r| r.method == m || (m == "path" && r.method.starts_with("path-")))
+            .filter(|r| {
+                r.method == m
+                    || (m.starts_with("path")
+                        && r.method.starts_with("path-")
+                        && r.method.ends_with(&m[4..]))
+            })
             .map(|r| (r.ms, r.rel_ms))
             .collect();
         c.draw_series(points.iter().map(|&p| Circle::new(p, 5, col.filled())))

@@ -119,6 +119,43 @@ fn info_prints_the_documented_fields() {
     );
 }
 
+/// `render --method path --backend gpu` writes the CPU form's outputs and fields
+/// (`spp`, `max_depth`, `rel_std_err`, the standard-error EXR) and names the adapter.
+#[test]
+fn render_path_on_the_gpu_writes_the_cpu_fields() {
+    let d = temp("gpu-path");
+    let (png, err) = (d.join("p.png"), d.join("err.exr"));
+    let o = lumivol(&[
+        "render",
+        "--demo",
+        "pair",
+        "--method",
+        "path",
+        "--backend",
+        "gpu",
+        "--spp",
+        "4",
+        "--size",
+        "24x16",
+        "--std-err-out",
+        err.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j = &stdout_json(&o)[0];
+    assert_eq!(j["method"], "path");
+    assert_eq!(j["backend"], "gpu");
+    assert_eq!(j["spp"], 4);
+    assert_eq!(j["max_depth"], 0);
+    assert!(j["adapter"].is_string());
+    let noise = j["rel_std_err"].as_f64().unwrap();
+    assert!(noise > 0.0 && noise < 1.0, "{noise}");
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+    let e = lumivol_core::Image::load_exr(&err).unwrap();
+    assert_eq!((e.width, e.height), (24, 16));
+}
+
 #[test]
 fn bad_input_exits_1_with_a_message() {
     let d = temp("bad");
@@ -133,10 +170,12 @@ fn bad_input_exits_1_with_a_message() {
             "gpu",
             "--method",
             "path",
+            "--spp",
+            "0",
             "--out",
             out,
         ]),
-        "CPU only",
+        "--spp must be at least 1",
     );
     assert_user_error(
         &lumivol(&["render", "--demo", "nope", "--out", out]),

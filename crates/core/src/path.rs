@@ -21,7 +21,7 @@ use crate::majorant::MajorantGrid;
 use crate::math::orthonormal_basis;
 use crate::phase::hg_sample;
 use crate::prepared::PreparedScene;
-use crate::rng::Rng;
+use crate::rng::{Rng, path_stream};
 use crate::sample::sample_volume;
 use crate::shading::{facing_normal, phase_split, shade_response};
 use crate::traversal::{last_exit, union_interval, volume_extinction};
@@ -45,6 +45,23 @@ pub struct PathImage {
     pub mean: Image,
     /// Standard error of the mean, per channel (rgb and alpha).
     pub std_err: Image,
+}
+
+impl PathImage {
+    /// The estimate's own noise relative to its signal: `rms(standard error) /
+    /// rms(mean)` over the rgb of pixels with alpha > 0 (0 when none has signal).
+    pub fn relative_noise(&self) -> f64 {
+        let (mut e2, mut m2) = (0.0f64, 0.0f64);
+        for (m, e) in self.mean.pixels.iter().zip(&self.std_err.pixels) {
+            if m[3] > 0.0 {
+                for c in 0..3 {
+                    e2 += (e[c] as f64).powi(2);
+                    m2 += (m[c] as f64).powi(2);
+                }
+            }
+        }
+        if m2 > 0.0 { (e2 / m2).sqrt() } else { 0.0 }
+    }
 }
 
 /// Renders `scene` by path tracing, rows in parallel; deterministic for a seed.
@@ -85,7 +102,7 @@ fn pixel_estimate(
     let mut sum = [0.0f64; 4];
     let mut sum2 = [0.0f64; 4];
     for s in 0..ps.spp {
-        let mut rng = Rng::new(scene.settings.seed, pixel, s);
+        let mut rng = path_stream(scene.settings.seed, pixel, s);
         let (l, hit) = trace_path(scene, ray, ps.max_depth, &mut rng);
         let v = [l.x, l.y, l.z, if hit { 1.0 } else { 0.0 }];
         for c in 0..4 {

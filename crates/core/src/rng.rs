@@ -61,6 +61,14 @@ impl Rng {
     }
 }
 
+/// The path tracer's stream for one sample of one pixel (`pixel = y·width + x`): the
+/// same 64-bit PCG32 state on the CPU and, as (low, high) u32 pairs, on the GPU
+/// (`shaders/common/rng.wgsl`), so both trace the same paths from the same numbers.
+#[inline]
+pub fn path_stream(seed: u32, pixel: u32, sample: u32) -> Rng {
+    Rng::new(seed, pixel, sample)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

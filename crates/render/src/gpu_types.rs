@@ -45,7 +45,9 @@ pub struct SceneUniform {
     pub max_albedo: f32,
     /// Bit `i` set: the clip planes cut the volume in slot `i`.
     pub clip_mask: u32,
-    pub _pad: u32,
+    /// The path tracer's scattering events per path (0: unlimited); set per frame by
+    /// [`crate::Renderer::accumulate_path`].
+    pub max_depth: u32,
     /// Offset (units of the scatter radius) and falloff of each pattern point.
     pub pattern: [[f32; 4]; 15],
     /// The clip planes' equations ([`ClipPlane::equation`]); unused ones `(0, 0, 0, 1)`.
@@ -76,7 +78,8 @@ pub struct VolumeUniform {
     pub majorant_offset: u32,
     pub lut_offset: u32,
     pub bricks: [u32; 3],
-    pub _pad: u32,
+    /// How far (mm) a majorant brick's bound reaches (`MajorantGrid::reach_mm`).
+    pub reach_mm: f32,
     /// The index box holding its matter ([`PreparedVolume::box_lo`]).
     pub box_lo: [f32; 3],
     pub _pad_lo: f32,
@@ -130,7 +133,7 @@ impl SceneUniform {
             samples_per_pass: u32::MAX,
             max_albedo: scene.max_albedo(),
             clip_mask: clip_mask(scene),
-            _pad: 0,
+            max_depth: 0,
             pattern,
             clip_planes: clip_planes(&scene.clip_planes),
             exposure_scale: scene.display.scale(),
@@ -186,7 +189,7 @@ impl VolumeUniform {
             majorant_offset,
             lut_offset: (slot * LUT_SIZE) as u32,
             bricks: vol.majorant.bricks,
-            _pad: 0,
+            reach_mm: vol.majorant.reach_mm,
             box_lo: vol.box_lo.to_array(),
             _pad_lo: 0.0,
             box_hi: vol.box_hi.to_array(),
@@ -251,15 +254,17 @@ mod tests {
                 height, cam_up, volume_count, light_dir, step_mm, irradiance, shadow_step_mm,
                 ambient, hg_g, seed, early_termination, max_scatter_samples,
                 scatter_radius_mm, surface_gradient, specular, shininess,
-                empty_space_skipping, samples_per_pass, max_albedo, clip_mask, pattern, clip_planes, exposure_scale, tone_map),
+                empty_space_skipping, samples_per_pass, max_albedo, clip_mask, max_depth, pattern, clip_planes, exposure_scale, tone_map),
         );
         assert_layout(
             "Volume",
             size_of::<VolumeUniform>(),
             offsets!(VolumeUniform: index_from_world, gradient_to_world, dims, density,
-                tex_scale, tex_offset, majorant_offset, lut_offset, bricks, box_lo, box_hi),
+                tex_scale, tex_offset, majorant_offset, lut_offset, bricks, reach_mm, box_lo, box_hi),
         );
         let (span, _) = wgsl_struct("MarchState");
         assert_eq!(span as u64, crate::renderer::MARCH_STATE_BYTES);
+        let (span, _) = wgsl_struct("PathSum");
+        assert_eq!(span as u64, crate::renderer::PATH_SUM_BYTES);
     }
 }

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use lumivol_core::Method;
+use lumivol_core::path::PathImage;
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::transfer::LUT_SIZE;
 use lumivol_core::{Image, Scene};
@@ -15,7 +16,7 @@ use crate::error::RenderError;
 use crate::gpu_types::{MAX_VOLUMES, SceneUniform, VolumeUniform};
 use crate::passes::{MAX_PASSES, MarchBounds, loop_budget};
 use crate::readback::{map_read, read_texture};
-use crate::shader::{OutputFormat, compose};
+use crate::shader::{Kernel, OutputFormat, compose};
 use crate::volumes::{VolumeTexture, dummy, upload};
 
 /// Pixels per workgroup side (the kernels' `@workgroup_size(8, 8)`).
@@ -117,7 +118,7 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     layouts: HashMap<OutputFormat, (wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
-    pipelines: HashMap<(Method, OutputFormat, usize), wgpu::ComputePipeline>,
+    pipelines: HashMap<(Kernel, OutputFormat, usize), wgpu::ComputePipeline>,
     sampler: wgpu::Sampler,
     dummy: wgpu::TextureView,
     /// The last frame's count of rays a driver cut short (`cut_rays` in bindings.wgsl).
@@ -125,6 +126,11 @@ pub struct Renderer {
     /// Each pixel's march between dispatches (`march_states`), grown as frames of
     /// several dispatches grow; one element while every frame takes one.
     march_states: wgpu::Buffer,
+    /// Each pixel's path-tracing sums (`path_sums`), grown to the largest accumulation.
+    path_sums: wgpu::Buffer,
+    /// What `path_sums` accumulates; `None` until the next [`Renderer::accumulate_path`]
+    /// starts afresh (a new scene, a reset).
+    path: Option<PathRun>,
     /// The driver's loop budget per invocation, if it has one (see [`crate::passes`]).
     loop_budget: Option<u64>,
     textures: Vec<VolumeTexture>,
@@ -135,6 +141,15 @@ pub struct Renderer {
     /// What the uploaded tables were built from, per visible volume: a scene that shows
     /// the same is a view change and updates the uniform only.
     content: Vec<VolumeContent>,
+}
+
+/// A running path-traced accumulation: its image size, depth limit and paths per pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PathRun {
+    width: u32,
+    height: u32,
+    max_depth: u32,
+    spp: u32,
 }
 
 /// What a visible volume's GPU tables (LUT, majorant grid, volume record) depend on.
@@ -194,6 +209,8 @@ impl Renderer {
             dummy: dummy(device, queue),
             cut_rays,
             march_states: march_states(device, 1),
+            path_sums: path_sums(device, 1),
+            path: None,
             loop_budget: loop_budget(&device.adapter_info().name),
             device: device.clone(),
             queue: queue.clone(),
@@ -222,6 +239,8 @@ impl Renderer {
         scene
             .validate()
             .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
+        // Any change restarts a path-traced accumulation.
+        self.path = None;
         let content = VolumeContent::of(scene);
         let same = content.len() == self.content.len()
             && content.iter().zip(&self.content).all(|(a, b)| a.same(b));
@@ -325,7 +344,7 @@ impl Renderer {
 
     /// All GPU memory the renderer holds for the current scene and the largest frame
     /// so far, in bytes: volume textures, LUTs, majorant grids, uniforms, the per-pixel
-    /// march states and the cut-ray counter (not the caller's target, nor the small
+    /// march states, the path tracer's per-pixel sums and the cut-ray counter (not the caller's target, nor the small
     /// dummy texture and the pipelines).
     pub fn gpu_bytes(&self) -> u64 {
         let buffers = self.buffers.as_ref().map_or(0, |b| {
@@ -334,7 +353,11 @@ impl Renderer {
                 .map(|x| x.size())
                 .sum()
         });
-        self.volume_bytes() + buffers + self.march_states.size() + self.cut_rays.size()
+        self.volume_bytes()
+            + buffers
+            + self.march_states.size()
+            + self.path_sums.size()
+            + self.cut_rays.size()
     }
 
     /// Records a frame of `method` into `target`.
@@ -344,7 +367,7 @@ impl Renderer {
         target: &RenderTarget<'_>,
         method: Method,
     ) -> Result<(), RenderError> {
-        self.encode(encoder, target, method, None)
+        self.encode(encoder, target, Kernel::March(method), None, 1)
     }
 
     /// [`Renderer::render`] with GPU timestamps around the pass, written into `timer`
@@ -356,17 +379,150 @@ impl Renderer {
         method: Method,
         timer: &FrameTimer,
     ) -> Result<(), RenderError> {
-        self.encode(encoder, target, method, Some(&timer.query))?;
+        self.encode(
+            encoder,
+            target,
+            Kernel::March(method),
+            Some(&timer.query),
+            1,
+        )?;
         timer.resolve(encoder);
         Ok(())
+    }
+
+    /// Records `spp` more paths per pixel of the path tracer with at most `max_depth`
+    /// scattering events (0: unlimited) into the running accumulation, and the running
+    /// mean into `target`. The accumulation starts afresh when it was reset, the scene
+    /// was set again (any scene, camera, light or setting change), or the size or depth
+    /// changed; so N calls of k spp equal one of N·k (the same streams, one path per
+    /// pixel and dispatch). Returns the paths per pixel accumulated once it runs.
+    pub fn accumulate_path(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &RenderTarget<'_>,
+        spp: u32,
+        max_depth: u32,
+    ) -> Result<u32, RenderError> {
+        if self.buffers.is_none() {
+            return Err(RenderError::NoScene);
+        }
+        if spp == 0 || spp > MAX_PASSES {
+            return Err(RenderError::InvalidScene(format!(
+                "path: spp per call {spp} must be 1..={MAX_PASSES}"
+            )));
+        }
+        let run = PathRun {
+            width: target.width,
+            height: target.height,
+            max_depth,
+            spp: 0,
+        };
+        let fresh = match self.path {
+            Some(p) => PathRun { spp: 0, ..p } != run,
+            None => true,
+        };
+        if fresh {
+            let bytes = target.width as u64 * target.height as u64 * PATH_SUM_BYTES;
+            if self.path_sums.size() < bytes {
+                self.path_sums = path_sums(&self.device, bytes / PATH_SUM_BYTES);
+            }
+            encoder.clear_buffer(&self.path_sums, 0, None);
+            self.path = Some(run);
+        }
+        self.encode(encoder, target, Kernel::Path, None, spp)?;
+        let run = self.path.as_mut().expect("set above");
+        run.spp += spp;
+        Ok(run.spp)
+    }
+
+    /// Paths per pixel in the running accumulation (0 when none runs).
+    pub fn path_spp(&self) -> u32 {
+        self.path.map_or(0, |p| p.spp)
+    }
+
+    /// Restarts the path-traced accumulation at the next [`Renderer::accumulate_path`].
+    pub fn reset_path(&mut self) {
+        self.path = None;
+    }
+
+    /// The running accumulation read back: mean and per-pixel standard error (waits
+    /// for the GPU). `None` when none runs.
+    pub fn read_path(&self) -> Result<Option<PathImage>, RenderError> {
+        let Some(run) = self.path else {
+            return Ok(None);
+        };
+        let pixels = run.width as u64 * run.height as u64;
+        let read = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("path sums readback"),
+            size: pixels * PATH_SUM_BYTES,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(&self.path_sums, 0, &read, 0, pixels * PATH_SUM_BYTES);
+        self.queue.submit([enc.finish()]);
+        let bytes = self.map_read(&read)?;
+        let mut mean = Image::new(run.width, run.height);
+        let mut std_err = Image::new(run.width, run.height);
+        let records = bytes.chunks_exact(PATH_SUM_BYTES as usize);
+        for ((m, e), rec) in mean.pixels.iter_mut().zip(&mut std_err.pixels).zip(records) {
+            let f = |i: usize| bytemuck::pod_read_unaligned::<f32>(&rec[4 * i..4 * i + 4]) as f64;
+            let n = bytemuck::pod_read_unaligned::<u32>(&rec[32..36]).max(1) as f64;
+            for c in 0..4 {
+                let mu = f(c) / n;
+                let var = match n > 1.0 {
+                    true => ((f(4 + c) - n * mu * mu) / (n - 1.0)).max(0.0),
+                    false => 0.0,
+                };
+                m[c] = mu as f32;
+                e[c] = (var / n).sqrt() as f32;
+            }
+        }
+        Ok(Some(PathImage { mean, std_err }))
+    }
+
+    /// Path-traces `spp` paths per pixel afresh at `width × height` and reads back the
+    /// mean and standard error; submits in batches so no command buffer grows large.
+    pub fn render_path_image(
+        &mut self,
+        spp: u32,
+        max_depth: u32,
+        width: u32,
+        height: u32,
+    ) -> Result<PathImage, RenderError> {
+        if spp == 0 {
+            return Err(RenderError::InvalidScene(
+                "path: spp must be at least 1".into(),
+            ));
+        }
+        let target = self.offscreen(width, height);
+        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+        let frame = RenderTarget {
+            view: &view,
+            format: wgpu::TextureFormat::Rgba32Float,
+            width,
+            height,
+        };
+        self.reset_path();
+        let mut done = 0;
+        while done < spp {
+            let batch = (spp - done).min(PATH_BATCH);
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            self.accumulate_path(&mut enc, &frame, batch, max_depth)?;
+            self.queue.submit([enc.finish()]);
+            self.check_last_frame()?;
+            done += batch;
+        }
+        Ok(self.read_path()?.expect("accumulated above"))
     }
 
     fn encode(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
         target: &RenderTarget<'_>,
-        method: Method,
+        kernel: Kernel,
         timestamps: Option<&wgpu::QuerySet>,
+        paths: u32,
     ) -> Result<(), RenderError> {
         let RenderTarget {
             view,
@@ -377,7 +533,12 @@ impl Renderer {
         let out = OutputFormat::from_texture_format(format)
             .ok_or(RenderError::UnsupportedFormat(format))?;
         let b = self.buffers.as_ref().ok_or(RenderError::NoScene)?;
-        let (samples_per_pass, passes) = b.bounds.passes(method, self.loop_budget);
+        // The path tracer takes one path per pixel and dispatch (its loops then stay
+        // within llvmpipe's budget on any scene these tests and studies render).
+        let (samples_per_pass, passes) = match kernel {
+            Kernel::March(method) => b.bounds.passes(method, self.loop_budget),
+            Kernel::Path => (u32::MAX, paths),
+        };
         if passes > MAX_PASSES {
             return Err(RenderError::TooManyPasses {
                 passes,
@@ -394,8 +555,10 @@ impl Renderer {
         } else {
             u32::MAX
         };
-        // Only a frame of several dispatches keeps per-pixel march states.
-        let pixels = if passes > 1 {
+        uniform.max_depth = self.path.map_or(0, |p| p.max_depth);
+        let marching = matches!(kernel, Kernel::March(_));
+        // Only a march of several dispatches keeps per-pixel march states.
+        let pixels = if passes > 1 && marching {
             width as u64 * height as u64
         } else {
             1
@@ -406,7 +569,7 @@ impl Renderer {
         self.queue
             .write_buffer(&b.scene, 0, bytemuck::bytes_of(&uniform));
         let count = self.textures.len();
-        let pipeline = self.pipeline(method, out, count).clone();
+        let pipeline = self.pipeline(kernel, out, count).clone();
         let (layout, _) = &self.layouts[&out];
         let b = self.buffers.as_ref().expect("checked above");
         let mut entries = vec![
@@ -431,8 +594,9 @@ impl Renderer {
         entries.push(entry(14, wgpu::BindingResource::TextureView(view)));
         entries.push(entry(15, self.cut_rays.as_entire_binding()));
         entries.push(entry(16, self.march_states.as_entire_binding()));
+        entries.push(entry(17, self.path_sums.as_entire_binding()));
         encoder.clear_buffer(&self.cut_rays, 0, None);
-        if passes > 1 {
+        if passes > 1 && marching {
             encoder.clear_buffer(&self.march_states, 0, None);
         }
         let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -446,7 +610,7 @@ impl Renderer {
             end_of_pass_write_index: Some(1),
         });
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some(method.name()),
+            label: Some(kernel.name()),
             timestamp_writes,
         });
         pass.set_pipeline(&pipeline);
@@ -535,6 +699,39 @@ impl Renderer {
         Ok((times, source))
     }
 
+    /// Wall times (ms, submit to completion) of `frames` path-tracing frames of one path
+    /// per pixel (all orders) after `warmup` untimed ones, accumulating from a reset.
+    pub fn time_path_frames(
+        &mut self,
+        width: u32,
+        height: u32,
+        warmup: u32,
+        frames: u32,
+    ) -> Result<Vec<f64>, RenderError> {
+        let target = self.offscreen(width, height);
+        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+        let frame = RenderTarget {
+            view: &view,
+            format: wgpu::TextureFormat::Rgba32Float,
+            width,
+            height,
+        };
+        self.reset_path();
+        let mut times = Vec::new();
+        for i in 0..warmup + frames {
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            self.accumulate_path(&mut enc, &frame, 1, 0)?;
+            let start = Instant::now();
+            self.queue.submit([enc.finish()]);
+            self.wait()?;
+            if i >= warmup {
+                times.push(start.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        self.check_last_frame()?;
+        Ok(times)
+    }
+
     /// How many rays of the last submitted frame the driver cut short (waits for it).
     /// Only llvmpipe (lavapipe) is known to do so: it ends every loop of an invocation
     /// once their iterations together pass 65535, and such a ray's pixel is wrong.
@@ -593,7 +790,7 @@ impl Renderer {
 
     fn pipeline(
         &mut self,
-        method: Method,
+        kernel: Kernel,
         out: OutputFormat,
         volumes: usize,
     ) -> &wgpu::ComputePipeline {
@@ -604,14 +801,14 @@ impl Renderer {
         let (_, pipeline_layout) = &self.layouts[&out];
         let device = &self.device;
         self.pipelines
-            .entry((method, out, volumes))
+            .entry((kernel, out, volumes))
             .or_insert_with(|| {
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(method.name()),
-                    source: wgpu::ShaderSource::Wgsl(compose(method, out, volumes).into()),
+                    label: Some(kernel.name()),
+                    source: wgpu::ShaderSource::Wgsl(compose(kernel, out, volumes).into()),
                 });
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(method.name()),
+                    label: Some(kernel.name()),
                     layout: Some(pipeline_layout),
                     module: &module,
                     entry_point: Some("main"),
@@ -624,6 +821,24 @@ impl Renderer {
 
 /// Bytes of one pixel's `MarchState` (bindings.wgsl).
 pub(crate) const MARCH_STATE_BYTES: u64 = 32;
+
+/// Bytes of one pixel's `PathSum` (bindings.wgsl).
+pub(crate) const PATH_SUM_BYTES: u64 = 48;
+
+/// Paths per pixel one submission of [`Renderer::render_path_image`] records.
+const PATH_BATCH: u32 = 16;
+
+/// The path tracer's per-pixel sums for `pixels` pixels.
+fn path_sums(device: &wgpu::Device, pixels: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("path sums"),
+        size: pixels.max(1) * PATH_SUM_BYTES,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}
 
 /// The per-pixel march states of a frame of `pixels` pixels.
 fn march_states(device: &wgpu::Device, pixels: u64) -> wgpu::Buffer {
@@ -693,6 +908,7 @@ pub(crate) fn layout_entries(out: OutputFormat) -> Vec<wgpu::BindGroupLayoutEntr
     });
     entries.push(buffer(15, read_write));
     entries.push(buffer(16, read_write));
+    entries.push(buffer(17, read_write));
     entries
 }
 

@@ -55,13 +55,61 @@ impl OutputFormat {
     }
 }
 
-/// The kernel file of each method (`shaders/KERNEL.wgsl`, see [`Method::kernel`]).
-pub fn kernel_source(method: Method) -> &'static str {
-    match method {
-        Method::Phong => include_str!("../../../shaders/phong.wgsl"),
-        Method::L1 => include_str!("../../../shaders/l1.wgsl"),
-        Method::L2Paper => include_str!("../../../shaders/l2_paper.wgsl"),
-        Method::L2 => include_str!("../../../shaders/l2.wgsl"),
+/// A compute kernel: an interactive method's march, or the path tracer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Kernel {
+    /// `shaders/KERNEL.wgsl` of a method (see [`Method::kernel`]): one frame per call.
+    March(Method),
+    /// `shaders/path.wgsl`: one more path per pixel and dispatch, accumulated.
+    Path,
+}
+
+impl Kernel {
+    /// Every kernel: the methods' marches in [`Method::ALL`]'s order, then the path tracer.
+    pub fn all() -> Vec<Kernel> {
+        let marches = Method::ALL.iter().map(|&m| Kernel::March(m));
+        marches.chain([Kernel::Path]).collect()
+    }
+
+    /// The kernel's file stem in `shaders/` (and its twin module in lumivol-core).
+    pub fn file(self) -> &'static str {
+        match self {
+            Kernel::March(m) => m.kernel(),
+            Kernel::Path => "path",
+        }
+    }
+
+    /// A label for pipelines and passes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::March(m) => m.name(),
+            Kernel::Path => "path",
+        }
+    }
+
+    /// Whether the kernel casts shadow rays (`METHOD_SHADOWS` in its constants).
+    fn shadows(self) -> bool {
+        match self {
+            Kernel::March(m) => m.shadows(),
+            Kernel::Path => true,
+        }
+    }
+}
+
+impl From<Method> for Kernel {
+    fn from(m: Method) -> Self {
+        Kernel::March(m)
+    }
+}
+
+/// The kernel file of each kernel (`shaders/KERNEL.wgsl`, see [`Kernel::file`]).
+pub fn kernel_source(kernel: impl Into<Kernel>) -> &'static str {
+    match kernel.into() {
+        Kernel::March(Method::Phong) => include_str!("../../../shaders/phong.wgsl"),
+        Kernel::March(Method::L1) => include_str!("../../../shaders/l1.wgsl"),
+        Kernel::March(Method::L2Paper) => include_str!("../../../shaders/l2_paper.wgsl"),
+        Kernel::March(Method::L2) => include_str!("../../../shaders/l2.wgsl"),
+        Kernel::Path => include_str!("../../../shaders/path.wgsl"),
     }
 }
 
@@ -78,6 +126,7 @@ pub const COMMON_MODULES: &[&str] = &[
     "phase",
     "shading",
     "source",
+    "camera",
     "march",
     "shadow",
     "volume",
@@ -103,6 +152,7 @@ pub fn module_source(name: &str) -> Option<&'static str> {
         "phase" => include_str!("../../../shaders/common/phase.wgsl"),
         "shading" => include_str!("../../../shaders/common/shading.wgsl"),
         "source" => include_str!("../../../shaders/common/source.wgsl"),
+        "camera" => include_str!("../../../shaders/common/camera.wgsl"),
         "march" => include_str!("../../../shaders/common/march.wgsl"),
         "shadow" => include_str!("../../../shaders/common/shadow.wgsl"),
         "volume" => include_str!("../../../shaders/common/volume.wgsl"),
@@ -119,8 +169,8 @@ pub fn module_source(name: &str) -> Option<&'static str> {
 
 /// The constants the kernels share with lumivol-core, written from the Rust values so
 /// that the two sides cannot drift apart.
-pub fn constants(method: Method) -> String {
-    use lumivol_core::{l2, march, sample, shadow};
+pub fn constants(kernel: Kernel) -> String {
+    use lumivol_core::{l2, majorant, march, path, sample, shadow};
     let f = |name: &str, v: f32| format!("const {name}: f32 = {v:?};\n");
     let u = |name: &str, v: u32| format!("const {name}: u32 = {v}u;\n");
     let mut s = String::from("// Generated from lumivol-core's constants.\n");
@@ -155,7 +205,9 @@ pub fn constants(method: Method) -> String {
     s += &f("MS_SERIES_CAP", l2::MS_SERIES_CAP);
     s += &f("MS_KAPPA", l2::MS_KAPPA);
     s += &f("MS_KAPPA_MIN", l2::MS_KAPPA_MIN);
-    s += &format!("const METHOD_SHADOWS: bool = {};\n", method.shadows());
+    s += &f("REACH_VOXELS", majorant::REACH_VOXELS);
+    s += &u("ROULETTE_DEPTH", path::ROULETTE_DEPTH);
+    s += &format!("const METHOD_SHADOWS: bool = {};\n", kernel.shadows());
     let dirs: Vec<String> = shadow::AO_DIRECTIONS
         .iter()
         .map(|d| format!("vec3f({:?}, {:?}, {:?})", d[0], d[1], d[2]))
@@ -180,17 +232,20 @@ fn array(name: &str, ty: &str, items: &[String]) -> String {
     )
 }
 
-/// The loops over `volumes` slots, unrolled.
-fn loops(volumes: usize) -> String {
-    let each = |f: &dyn Fn(usize) -> String| (0..volumes).map(f).collect::<String>();
+/// `f(slot)` for every slot `0..volumes`, joined.
+fn each_slot(volumes: usize, f: &dyn Fn(usize) -> String) -> String {
+    (0..volumes).map(f).collect()
+}
+
+/// The loops over volumes every kernel needs, unrolled: the ray's interval through all
+/// boxes, its last exit and the summed extinction.
+fn traversal_loops(volumes: usize) -> String {
+    let each = |f: &dyn Fn(usize) -> String| each_slot(volumes, f);
     format!(
         "// Generated for {volumes} volume(s): the loops over volumes, unrolled.\n\
          fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {{\n    var r = vec2f(BIG, -BIG);\n    var i: vec2f;\n{}    return r;\n}}\n\n\
          fn last_exit(origin: vec3f, dir: vec3f) -> f32 {{\n    var t = 0.0;\n    var i: vec2f;\n{}    return t;\n}}\n\n\
-         fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n\
-         fn scattering_at(x: vec3f) -> vec4f {{\n    var m = vec4f(0.0);\n{}    return m;\n}}\n\n\
-         fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n\n\
-         fn entry_faces(origin: vec3f, dir: vec3f) {{\n{}}}\n\n{}",
+         fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n",
         each(&|k| format!(
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ r = vec2f(min(r.x, i.x), max(r.y, i.y)); }}\n"
         )),
@@ -198,12 +253,45 @@ fn loops(volumes: usize) -> String {
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ t = max(t, i.y); }}\n"
         )),
         each(&|k| format!("    sigma += volume_extinction_{k}(x);\n")),
+    )
+}
+
+/// The march kernels' loops over `volumes` slots, unrolled.
+fn loops(volumes: usize) -> String {
+    let each = |f: &dyn Fn(usize) -> String| each_slot(volumes, f);
+    format!(
+        "{}fn scattering_at(x: vec3f) -> vec4f {{\n    var m = vec4f(0.0);\n{}    return m;\n}}\n\n\
+         fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n\n\
+         fn entry_faces(origin: vec3f, dir: vec3f) {{\n{}}}\n\n{}",
+        traversal_loops(volumes),
         each(&|k| format!("    m += volume_scattering_{k}(x);\n")),
         each(&|k| format!(
             "    skip = min(skip, empty_distance_{k}(x, dir));\n    if skip == 0.0 {{ return 0.0; }}\n"
         )),
         each(&|k| format!("    faces[{k}] = entry_face_{k}(origin, dir);\n")),
         sample_point(volumes),
+    )
+}
+
+/// The path tracer's loops over `volumes` slots, unrolled (twins in lumivol_core::path):
+/// the summed majorant, the majorant segment's length, the volume picked by its share
+/// of the extinction and the sample of the picked one.
+fn path_loops(volumes: usize) -> String {
+    let each = |f: &dyn Fn(usize) -> String| each_slot(volumes, f);
+    format!(
+        "{}fn majorant_at(x: vec3f) -> f32 {{\n    var mu = 0.0;\n    var p: vec3f;\n{}    return mu;\n}}\n\n\
+         fn segment_length() -> f32 {{\n    var reach = BIG;\n{}    return 2.0 * reach;\n}}\n\n\
+         fn pick_volume(x: vec3f, rng: ptr<function, Rng>) -> i32 {{\n    var sigmas: array<f32, MAX_VOLUMES>;\n    var total = 0.0;\n{}    if total <= 0.0 {{\n        return -1;\n    }}\n    var u = next_f32(rng) * total;\n    var last = -1;\n    for (var i = 0; i < {volumes}; i++) {{\n        if sigmas[i] > 0.0 {{\n            last = i;\n        }}\n        if u < sigmas[i] {{\n            return i;\n        }}\n        u -= sigmas[i];\n    }}\n    // Rounding left u past the sum: the last volume with matter.\n    return last;\n}}\n\n\
+         fn sample_picked(slot: i32, x: vec3f) -> VolumeSample {{\n    var vs: VolumeSample;\n    vs.valid = false;\n    switch slot {{\n{}        default {{}}\n    }}\n    return vs;\n}}\n",
+        traversal_loops(volumes),
+        each(&|k| format!(
+            "    p = to_index_{k}(x);\n    if !out_of_reach(volumes[{k}].dims, p) {{ mu += majorant_lookup_{k}(p); }}\n"
+        )),
+        each(&|k| format!("    reach = min(reach, volumes[{k}].reach_mm);\n")),
+        each(&|k| format!(
+            "    sigmas[{k}] = volume_extinction_{k}(x);\n    total += sigmas[{k}];\n"
+        )),
+        each(&|k| format!("        case {k} {{ vs = sample_volume_{k}(x); }}\n")),
     )
 }
 
@@ -335,10 +423,11 @@ fn sample_point(volumes: usize) -> String {
 
 /// The complete WGSL of `method`'s kernel writing `format` for `volumes` visible
 /// volumes (at most [`crate::gpu_types::MAX_VOLUMES`]).
-pub fn compose(method: Method, format: OutputFormat, volumes: usize) -> String {
+pub fn compose(kernel: impl Into<Kernel>, format: OutputFormat, volumes: usize) -> String {
+    let kernel = kernel.into();
     let mut out = String::new();
     let mut seen = Vec::new();
-    let (body, per_volume) = split_per_volume(kernel_source(method));
+    let (body, per_volume) = split_per_volume(kernel_source(kernel));
     for line in body.lines() {
         let Some(name) = line.trim().strip_prefix("#import ") else {
             out.push_str(line);
@@ -353,12 +442,12 @@ pub fn compose(method: Method, format: OutputFormat, volumes: usize) -> String {
             if !seen.contains(&name) {
                 seen.push(name);
                 out.push_str(&format!("// ---- {name} ----\n"));
-                out.push_str(&module(method, format, volumes, name));
+                out.push_str(&module(kernel, format, volumes, name));
                 out.push('\n');
             }
         }
     }
-    out.push_str(&format!("// ---- {} (per volume) ----\n", method.kernel()));
+    out.push_str(&format!("// ---- {} (per volume) ----\n", kernel.file()));
     out.push_str(&per_slot(per_volume, volumes));
     out.replace("OUTPUT_FORMAT", format.wgsl())
 }
@@ -382,15 +471,16 @@ fn per_slot(template: &str, volumes: usize) -> String {
 
 /// The WGSL of module `name` for this kernel: generated (`constants`, `loops`,
 /// `output`) or a shared file with its per-volume part instantiated.
-fn module(method: Method, format: OutputFormat, volumes: usize, name: &str) -> String {
+fn module(kernel: Kernel, format: OutputFormat, volumes: usize, name: &str) -> String {
     match name {
-        "constants" => constants(method),
+        "constants" => constants(kernel),
         "output" => match format {
             OutputFormat::Rgba8Unorm => include_str!("../../../shaders/common/output_srgb.wgsl"),
             _ => include_str!("../../../shaders/common/output_linear.wgsl"),
         }
         .to_string(),
         "loops" => loops(volumes),
+        "path_loops" => path_loops(volumes),
         _ => {
             let src =
                 module_source(name).unwrap_or_else(|| panic!("shaders: unknown module {name:?}"));
@@ -412,7 +502,7 @@ mod tests {
             OutputFormat::Rgba16Float,
             OutputFormat::Rgba8Unorm,
         ];
-        for &method in Method::ALL {
+        for method in Kernel::all() {
             for (format, volumes) in formats
                 .into_iter()
                 .flat_map(|f| [(f, 0), (f, 1), (f, 2), (f, 8)])
@@ -437,8 +527,21 @@ mod tests {
 
     /// Kernel functions with no same-named function in lumivol-core, and their twin.
     const GPU_ONLY: &[(&str, &str)] = &[
-        ("main", "march::render's per-pixel loop"),
+        (
+            "main",
+            "march::render's and path::render_path's per-pixel loop",
+        ),
         ("march_pixel", "march::render's per-pixel body"),
+        (
+            "path_pixel",
+            "path::pixel_estimate's body, one sample per dispatch",
+        ),
+        ("mul64", "Rng::next_u32's u64 product (WGSL has no u64)"),
+        ("add64", "Rng::next_u32's u64 sum (WGSL has no u64)"),
+        (
+            "sample_picked",
+            "path::trace_path's sample_volume of the picked volume",
+        ),
         ("camera_ray_dir", "camera::CameraFrame::ray"),
         (
             "fetch",
@@ -463,7 +566,7 @@ mod tests {
             rust += &std::fs::read_to_string(e.unwrap().path()).unwrap();
         }
         let mut names = Vec::new();
-        for &method in Method::ALL {
+        for method in Kernel::all() {
             let src = compose(method, OutputFormat::Rgba8Unorm, 2);
             let module = naga::front::wgsl::parse_str(&src).unwrap();
             names.extend(module.functions.iter().filter_map(|(_, f)| f.name.clone()));
@@ -471,9 +574,11 @@ mod tests {
         }
         let mut missing = Vec::new();
         for name in names {
-            let base = name
-                .trim_end_matches(|c: char| c.is_ascii_digit())
-                .trim_end_matches('_');
+            // A per-slot function's `_N` suffix goes; digits that end a name stay.
+            let base = match name.rsplit_once('_') {
+                Some((b, n)) if !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()) => b,
+                _ => &name,
+            };
             let twin =
                 rust.contains(&format!("fn {base}(")) || rust.contains(&format!("fn {base}<"));
             if !twin && !GPU_ONLY.iter().any(|(n, _)| *n == base) {
@@ -512,7 +617,11 @@ mod tests {
             .filter_map(|&n| module_source(n).map(|src| (n, src)))
             .filter(|(n, _)| *n != "bindings")
             .collect();
-        files.extend(Method::ALL.iter().map(|&m| (m.kernel(), kernel_source(m))));
+        files.extend(
+            Kernel::all()
+                .into_iter()
+                .map(|k| (k.file(), kernel_source(k))),
+        );
         let mut missing = Vec::new();
         for (name, wgsl) in files {
             let rust = std::fs::read_to_string(core.join(format!("{name}.rs")))

@@ -15,7 +15,7 @@ use super::loading::Loader;
 use super::panels::{PanelActions, controls, light_from_disc};
 use super::recent::{Recent, default_store, recent_menu};
 use super::shortcuts::{self, Shortcut, next_screenshot_path};
-use super::state::ViewerState;
+use super::state::{PATH_NOISE_EVERY, PATH_SPP_LIMIT, ViewerState};
 use super::tf_editor::{EditorMemory, histogram};
 
 /// Saving a screenshot after a number of frames, then closing (the smoke test).
@@ -224,7 +224,7 @@ impl ViewerApp {
 
     /// Renders when something changed: coarser while the user drags, full when still.
     fn render(&mut self, w: u32, h: u32) {
-        if !self.state.dirty {
+        if !self.state.dirty && !self.refining() {
             return;
         }
         if let Some(why) = self.device_lost.lock().unwrap().clone() {
@@ -234,25 +234,9 @@ impl ViewerApp {
             self.state.dirty = false;
             return;
         }
-        let mut scene = self.state.render_scene();
-        if self.interacting {
-            scene.settings.step_mm *= 2.0;
-            scene.settings.shadow_step_mm *= 2.0;
-        }
-        if let Err(e) = self.renderer.set_scene(&scene) {
-            self.state.error = Some(e.to_string());
-            if let Some(good) = self.last_good.clone() {
-                self.state.scene = good;
-                self.state.selected = self
-                    .state
-                    .selected
-                    .min(self.state.scene.volumes.len().saturating_sub(1));
-            }
-            self.state.dirty = false;
+        if self.state.dirty && !self.upload() {
             return;
         }
-        self.last_good = Some(self.state.scene.clone());
-        self.state.volumes_changed = false;
         let Some(t) = &self.target else { return };
         let mut enc = self.rs.device.create_command_encoder(&Default::default());
         let frame = RenderTarget {
@@ -262,15 +246,22 @@ impl ViewerApp {
             height: h,
         };
         let method = self.state.method;
-        let result = match &self.timer {
-            Some(timer) => self.renderer.render_timed(&mut enc, &frame, method, timer),
-            None => self.renderer.render(&mut enc, &frame, method),
+        let tracing = self.state.path_trace && !self.interacting;
+        let result = match (&self.timer, tracing) {
+            (_, true) => self
+                .renderer
+                .accumulate_path(&mut enc, &frame, 1, 0)
+                .map(|spp| self.state.path_spp = spp),
+            (Some(timer), false) => self.renderer.render_timed(&mut enc, &frame, method, timer),
+            (None, false) => self.renderer.render(&mut enc, &frame, method),
         };
         if let Err(e) = result {
             self.state.error = Some(e.to_string());
         }
         self.rs.queue.submit([enc.finish()]);
-        if let Some(timer) = &self.timer
+        if tracing {
+            self.path_noise();
+        } else if let Some(timer) = &self.timer
             && let Ok(ms) = timer.read_ms(&self.rs.device)
         {
             self.state.frame_ms = Some((ms, w, h));
@@ -289,6 +280,49 @@ impl ViewerApp {
         }
         self.state.dirty = false;
         self.frames += 1;
+    }
+
+    /// Whether the still view is path-traced and has not reached its limit yet.
+    fn refining(&self) -> bool {
+        self.state.path_trace && !self.interacting && self.state.path_spp < PATH_SPP_LIMIT
+    }
+
+    /// Sets the scene on the renderer (which restarts any path tracing); on a refusal
+    /// shows the error, goes back to the last scene that worked and returns false.
+    fn upload(&mut self) -> bool {
+        let mut scene = self.state.render_scene();
+        if self.interacting {
+            scene.settings.step_mm *= 2.0;
+            scene.settings.shadow_step_mm *= 2.0;
+        }
+        self.state.path_spp = 0;
+        self.state.path_noise = None;
+        if let Err(e) = self.renderer.set_scene(&scene) {
+            self.state.error = Some(e.to_string());
+            if let Some(good) = self.last_good.clone() {
+                self.state.scene = good;
+                self.state.selected = self
+                    .state
+                    .selected
+                    .min(self.state.scene.volumes.len().saturating_sub(1));
+            }
+            self.state.dirty = false;
+            return false;
+        }
+        self.last_good = Some(self.state.scene.clone());
+        self.state.volumes_changed = false;
+        true
+    }
+
+    /// Reads the path-traced accumulation back for its noise every few paths per pixel.
+    fn path_noise(&mut self) {
+        if !self.state.path_spp.is_multiple_of(PATH_NOISE_EVERY) {
+            return;
+        }
+        match self.renderer.read_path() {
+            Ok(p) => self.state.path_noise = p.map(|p| p.relative_noise()),
+            Err(e) => self.state.error = Some(e.to_string()),
+        }
     }
 
     fn viewport_input(&mut self, ui: &egui::Ui, resp: &egui::Response) {
@@ -342,8 +376,9 @@ impl ViewerApp {
             .plan
             .as_ref()
             .is_some_and(|p| self.frames >= p.after_frames);
-        if self.plan.is_some() && !due {
-            // The smoke test asks for N rendered frames: render every frame until then.
+        if self.plan.is_some() && !due && !self.refining() {
+            // The smoke test asks for N rendered frames: render every frame until then
+            // (path tracing renders every frame by itself, and a touch would restart it).
             self.state.touch();
         }
         if (due || self.pending_shot_path.is_some()) && !self.shot_requested {
@@ -376,6 +411,7 @@ impl ViewerApp {
                                 "method": self.state.method.name(),
                                 "frame_ms": self.state.frame_ms.map(|f| f.0),
                                 "render_size": self.state.frame_ms.map(|f| [f.1, f.2]),
+                                "path_spp": self.state.path_spp,
                                 "window": [img.size[0], img.size[1]],
                             })
                         )
@@ -483,6 +519,9 @@ impl eframe::App for ViewerApp {
                 self.ensure_target(w, h);
                 if self.state.scene.volumes.iter().any(|v| v.visible) {
                     self.render(w, h);
+                    if self.refining() {
+                        ui.ctx().request_repaint();
+                    }
                 }
                 if let Some(t) = &self.target {
                     let img = egui::Image::from_texture(egui::load::SizedTexture::new(t.id, avail))

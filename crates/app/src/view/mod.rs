@@ -31,7 +31,8 @@ pub struct ViewArgs {
     /// Frames to render before the screenshot.
     #[arg(long, default_value_t = 3)]
     pub frames: u32,
-    /// The shading model to start with.
+    /// The shading model to start with: phong, l1, l2-paper, l2, or path (path-trace the
+    /// still view, L2 while dragging).
     #[arg(long, default_value = "l2", value_parser = crate::render_cmd::parse_method)]
     pub method: crate::render_cmd::MethodArg,
 }
@@ -51,12 +52,11 @@ impl Default for ViewArgs {
 pub fn run(args: ViewArgs) -> Result<()> {
     let scene = args.scene.scene()?;
     let mut state = ViewerState::new(scene);
-    state.method = crate::render_cmd::to_method(args.method).ok_or_else(|| {
-        anyhow!(
-            "--method path is not interactive; use {}",
-            lumivol_core::Method::names()
-        )
-    })?;
+    // `--method path` starts path tracing the still view, with L2 while dragging.
+    match crate::render_cmd::to_method(args.method) {
+        Some(m) => state.method = m,
+        None => state.path_trace = true,
+    }
     let plan = args.screenshot.map(|path| ScreenshotPlan {
         path,
         after_frames: args.frames.max(1),

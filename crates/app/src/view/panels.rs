@@ -71,6 +71,26 @@ fn method_and_quality(ui: &mut egui::Ui, state: &mut ViewerState) {
             }
         }
     });
+    let trace = ui.checkbox(
+        &mut state.path_trace,
+        "Path trace when still (ground truth)",
+    );
+    if trace
+        .on_hover_text("The view converges to the path tracer's image while it is still; the method above shows while you drag.")
+        .changed()
+    {
+        state.touch();
+    }
+    if state.path_trace {
+        match state.path_noise {
+            Some(n) => ui.label(format!(
+                "path: {} spp, noise {:.1} %",
+                state.path_spp,
+                100.0 * n
+            )),
+            None => ui.label(format!("path: {} spp", state.path_spp)),
+        };
+    }
     let st = &mut state.scene.settings;
     let mut changed = false;
     changed |= ui
@@ -345,6 +365,22 @@ mod tests {
         h.run();
         assert_eq!(h.state().state.method, Method::L1);
         assert!(h.state().state.dirty);
+    }
+
+    #[test]
+    fn the_path_checkbox_turns_path_tracing_on_and_shows_its_spp() {
+        let mut h = harness();
+        h.run();
+        h.state_mut().state.dirty = false;
+        h.get_by_label("Path trace when still (ground truth)")
+            .click();
+        h.run();
+        assert!(h.state().state.path_trace);
+        assert!(h.state().state.dirty);
+        h.state_mut().state.path_spp = 48;
+        h.state_mut().state.path_noise = Some(0.031);
+        h.run();
+        h.get_by_label("path: 48 spp, noise 3.1 %");
     }
 
     /// Clicks the curve whose hint contains `hint` at `s` and value `v` (both 0..1).

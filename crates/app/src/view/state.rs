@@ -30,7 +30,21 @@ pub struct ViewerState {
     /// The light sits at the camera and follows it (VTK's default headlight) instead of
     /// staying fixed in the world.
     pub headlight: bool,
+    /// Path-trace the still view towards the ground truth, one path per pixel a frame up
+    /// to [`PATH_SPP_LIMIT`]; the chosen method shows while the view is dragged.
+    pub path_trace: bool,
+    /// Paths per pixel the still view has accumulated (0: none yet).
+    pub path_spp: u32,
+    /// The accumulation's relative noise (rms standard error / rms mean), refreshed
+    /// every [`PATH_NOISE_EVERY`] paths per pixel.
+    pub path_noise: Option<f64>,
 }
+
+/// Paths per pixel after which the viewer's path tracing stops refining.
+pub const PATH_SPP_LIMIT: u32 = 4096;
+
+/// How often (paths per pixel) the viewer reads the accumulation back for its noise.
+pub const PATH_NOISE_EVERY: u32 = 16;
 
 impl ViewerState {
     /// A state showing `scene`.
@@ -45,6 +59,9 @@ impl ViewerState {
             error: None,
             frame_ms: None,
             headlight: false,
+            path_trace: false,
+            path_spp: 0,
+            path_noise: None,
         }
     }
 
