@@ -45,6 +45,24 @@ fn context() -> GpuContext {
     GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
 }
 
+/// A `w × h` texture of `format` that a kernel can write and a test can read back.
+fn storage_texture(ctx: &GpuContext, w: u32, h: u32, format: wgpu::TextureFormat) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("test target"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
 fn scenes() -> Vec<(&'static str, Scene)> {
     let ml = Arc::new(marschner_lobb_volume(64, 1.0));
     let tf = |name| TransferFunction::preset(name).unwrap();
@@ -158,20 +176,7 @@ fn display_targets_match_the_cpu_tone_map() {
     let ctx = context();
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
     let (w, h) = (96, 64);
-    let tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("display target"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8Unorm,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let tex = storage_texture(&ctx, w, h, wgpu::TextureFormat::Rgba8Unorm);
     let view = tex.create_view(&Default::default());
     let mut cpu_images = Vec::new();
     for tone_map in [ToneMap::Filmic, ToneMap::Clamp] {
@@ -562,20 +567,7 @@ fn gpu_path_accumulation_is_exact_and_restarts() {
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
     renderer.set_scene(&scene).unwrap();
     let once = renderer.render_path_image(32, 0, w, h).unwrap();
-    let tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("path target"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba32Float,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let tex = storage_texture(&ctx, w, h, wgpu::TextureFormat::Rgba32Float);
     let view = tex.create_view(&Default::default());
     let frame = RenderTarget {
         view: &view,

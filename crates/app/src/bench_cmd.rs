@@ -120,14 +120,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
                     spp: 1,
                     max_depth: 0,
                 };
-                let mut t = Vec::new();
-                for i in 0..args.warmup + args.frames {
-                    let start = Instant::now();
+                let t = time_cpu(args.warmup, args.frames, || {
                     render_path(&prepared, ps, w, h, &|_| {});
-                    if i >= args.warmup {
-                        t.push(start.elapsed().as_secs_f64() * 1e3);
-                    }
-                }
+                });
                 (t, "wall", format!("cpu ({} threads)", rayon_threads()))
             }
             (Some((ctx, r)), Some(method)) => {
@@ -143,14 +138,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 )
             }
             (None, Some(method)) => {
-                let mut t = Vec::new();
-                for i in 0..args.warmup + args.frames {
-                    let start = Instant::now();
+                let t = time_cpu(args.warmup, args.frames, || {
                     render(&prepared, method, w, h, &|_| {});
-                    if i >= args.warmup {
-                        t.push(start.elapsed().as_secs_f64() * 1e3);
-                    }
-                }
+                });
                 (t, "wall", format!("cpu ({} threads)", rayon_threads()))
             }
         };
@@ -180,6 +170,19 @@ pub fn run(args: BenchArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Wall times (ms) of `frames` calls of `frame` after `warmup` untimed ones.
+fn time_cpu(warmup: u32, frames: u32, mut frame: impl FnMut()) -> Vec<f64> {
+    let mut t = Vec::new();
+    for i in 0..warmup + frames {
+        let start = Instant::now();
+        frame();
+        if i >= warmup {
+            t.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    t
 }
 
 /// Median CPU time (ms) of `set_scene` for a camera move and for a transfer-function

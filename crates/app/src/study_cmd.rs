@@ -243,40 +243,29 @@ pub fn run(args: StudyArgs) -> Result<()> {
                 defaults.push((m, img));
             }
         }
-        // The path tracer itself at few samples: its error and CPU time.
+        // The path tracer itself at few samples, on the CPU and on the GPU (the same
+        // seed, so the same streams): its error and time, and the equal-error figure
+        // on either device.
         let mut path_scene = scene.clone();
         path_scene.settings.seed = scene.settings.seed.wrapping_add(PATH_ROW_SEED);
-        for spp in [1u32, 4, 16] {
-            let start = Instant::now();
-            let r = render_path(
-                &PreparedScene::new(&path_scene),
-                PathSettings { spp, max_depth: 0 },
-                w,
-                h,
-                &|_| {},
-            );
-            let ms = start.elapsed().as_secs_f64() * 1e3;
-            let (a, b) = (
-                compare(&r.mean, gt_ms, true)?,
-                compare(&r.mean, gt_ss, true)?,
-            );
-            let free = (truth_ms.noise_free(&r.mean)?, truth_ss.noise_free(&r.mean)?);
-            rows.push(Row::new(
-                &name,
-                format!("path-{spp}spp (cpu)"),
-                (0.0, 0.0, 0),
-                ms,
-                (&a, &b),
-                &a,
-                free,
-            ));
-        }
-        // The same on the GPU (the same seed, so the same streams): the equal-error
-        // figure on one device.
         renderer.set_scene(&path_scene)?;
-        for spp in [1u32, 4, 16] {
+        // Untimed: builds the path kernel's pipeline.
+        renderer.render_path_image(1, 0, w, h)?;
+        for (device, spp) in ["cpu", "gpu"]
+            .into_iter()
+            .flat_map(|d| [(d, 1u32), (d, 4), (d, 16)])
+        {
             let start = Instant::now();
-            let r = renderer.render_path_image(spp, 0, w, h)?;
+            let r = match device {
+                "cpu" => render_path(
+                    &PreparedScene::new(&path_scene),
+                    PathSettings { spp, max_depth: 0 },
+                    w,
+                    h,
+                    &|_| {},
+                ),
+                _ => renderer.render_path_image(spp, 0, w, h)?,
+            };
             let ms = start.elapsed().as_secs_f64() * 1e3;
             let (a, b) = (
                 compare(&r.mean, gt_ms, true)?,
@@ -285,7 +274,7 @@ pub fn run(args: StudyArgs) -> Result<()> {
             let free = (truth_ms.noise_free(&r.mean)?, truth_ss.noise_free(&r.mean)?);
             rows.push(Row::new(
                 &name,
-                format!("path-{spp}spp (gpu)"),
+                format!("path-{spp}spp ({device})"),
                 (0.0, 0.0, 0),
                 ms,
                 (&a, &b),
@@ -328,7 +317,9 @@ fn decade_label(v: f64) -> String {
 
 /// How many path-tracer samples reach L2's error at its default setting (step 0.5 mm, 15
 /// scatter samples), from the 16-spp point and error ∝ 1/√spp, and the time ratio: for
-/// the path tracer on the CPU and on the GPU (the same device as L2).
+/// the path tracer on the CPU and on the GPU (the same device as L2). Its time per spp
+/// is the marginal one, `(t₁₆ − t₄)/12`, so that what a render pays once (the majorant
+/// grids on the CPU, the readback on the GPU) is not counted per sample.
 fn equal_error(rows: &[Row], scene: &str) -> String {
     let l2 = rows.iter().find(|r| {
         r.scene == scene
@@ -337,13 +328,14 @@ fn equal_error(rows: &[Row], scene: &str) -> String {
             && r.step_mm == strip_step(false)
     });
     let figure = |device: &str| {
-        let p16 = rows
-            .iter()
-            .find(|r| r.scene == scene && r.method == format!("path-16spp ({device})"));
-        match (l2, p16) {
-            (Some(l2), Some(p)) if l2.rel_ms > 0.0 => {
+        let row = |spp: u32| {
+            rows.iter()
+                .find(|r| r.scene == scene && r.method == format!("path-{spp}spp ({device})"))
+        };
+        match (l2, row(4), row(16)) {
+            (Some(l2), Some(p4), Some(p)) if l2.rel_ms > 0.0 => {
                 let spp = 16.0 * (p.rel_ms / l2.rel_ms).powi(2);
-                let ms = p.ms * spp / 16.0;
+                let ms = (p.ms - p4.ms).max(0.0) / 12.0 * spp;
                 format!(
                     "{scene}: L2 (default) relRMSE {:.1} % in {:.1} ms (GPU); the path tracer reaches it at about {spp:.1} spp, {ms:.1} ms ({device}): path time / L2 time = {:.1}",
                     100.0 * l2.rel_ms,

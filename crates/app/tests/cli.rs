@@ -269,7 +269,7 @@ fn render_and_bench_on_the_gpu() {
         "--demo",
         "pair",
         "--methods",
-        "phong,l2",
+        "phong,l2,path",
         "--size",
         "32x24",
         "--frames",
@@ -279,8 +279,10 @@ fn render_and_bench_on_the_gpu() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let lines = stdout_json(&o);
-    assert_eq!(lines.len(), 2);
-    for (j, m) in lines.iter().zip(["phong", "l2"]) {
+    assert_eq!(lines.len(), 3);
+    assert_eq!(lines[2]["spp_per_frame"], 1);
+    assert!(lines[0]["spp_per_frame"].is_null());
+    for (j, m) in lines.iter().zip(["phong", "l2", "path"]) {
         assert_eq!(j["method"], m);
         for k in [
             "backend",
@@ -317,7 +319,7 @@ fn study_quick_runs_end_to_end() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
     assert!(csv.starts_with("scene,method,step_mm"));
-    for m in [",phong,", ",l1,", ",l2,", ",path-1spp"] {
+    for m in [",phong,", ",l1,", ",l2,", ",path-1spp (cpu)", ",path-16spp (gpu)"] {
         assert!(csv.contains(m), "{m} missing in\n{csv}");
     }
     for f in ["chart-synthetic.png", "strip-synthetic.png"] {

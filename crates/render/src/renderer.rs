@@ -495,14 +495,8 @@ impl Renderer {
                 "path: spp must be at least 1".into(),
             ));
         }
-        let target = self.offscreen(width, height);
-        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
-        let frame = RenderTarget {
-            view: &view,
-            format: wgpu::TextureFormat::Rgba32Float,
-            width,
-            height,
-        };
+        let (_target, view) = self.offscreen(width, height);
+        let frame = offscreen_frame(&view, width, height);
         self.reset_path();
         let mut done = 0;
         while done < spp {
@@ -629,15 +623,9 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> Result<Image, RenderError> {
-        let target = self.offscreen(width, height);
-        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+        let (target, view) = self.offscreen(width, height);
         let mut enc = self.device.create_command_encoder(&Default::default());
-        let frame = RenderTarget {
-            view: &view,
-            format: wgpu::TextureFormat::Rgba32Float,
-            width,
-            height,
-        };
+        let frame = offscreen_frame(&view, width, height);
         self.render(&mut enc, &frame, method)?;
         self.queue.submit([enc.finish()]);
         let bytes = read_texture(&self.device, &self.queue, &target)?;
@@ -661,15 +649,9 @@ impl Renderer {
         warmup: u32,
         frames: u32,
     ) -> Result<(Vec<f64>, TimeSource), RenderError> {
-        let target = self.offscreen(width, height);
-        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+        let (_target, view) = self.offscreen(width, height);
         let timer = FrameTimer::new(&self.device, &self.queue);
-        let frame = RenderTarget {
-            view: &view,
-            format: wgpu::TextureFormat::Rgba32Float,
-            width,
-            height,
-        };
+        let frame = offscreen_frame(&view, width, height);
         let mut times = Vec::new();
         for i in 0..warmup + frames {
             let mut enc = self.device.create_command_encoder(&Default::default());
@@ -708,14 +690,8 @@ impl Renderer {
         warmup: u32,
         frames: u32,
     ) -> Result<Vec<f64>, RenderError> {
-        let target = self.offscreen(width, height);
-        let view = target.create_view(&wgpu::TextureViewDescriptor::default());
-        let frame = RenderTarget {
-            view: &view,
-            format: wgpu::TextureFormat::Rgba32Float,
-            width,
-            height,
-        };
+        let (_target, view) = self.offscreen(width, height);
+        let frame = offscreen_frame(&view, width, height);
         self.reset_path();
         let mut times = Vec::new();
         for i in 0..warmup + frames {
@@ -760,8 +736,9 @@ impl Renderer {
         }
     }
 
-    fn offscreen(&self, width: u32, height: u32) -> wgpu::Texture {
-        self.device.create_texture(&wgpu::TextureDescriptor {
+    /// An Rgba32Float texture the kernels can write and a view of it.
+    fn offscreen(&self, width: u32, height: u32) -> (wgpu::Texture, wgpu::TextureView) {
+        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen frame"),
             size: wgpu::Extent3d {
                 width,
@@ -774,7 +751,9 @@ impl Renderer {
             format: wgpu::TextureFormat::Rgba32Float,
             usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
-        })
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        (texture, view)
     }
 
     fn wait(&self) -> Result<(), RenderError> {
@@ -821,6 +800,16 @@ impl Renderer {
 
 /// Bytes of one pixel's `MarchState` (bindings.wgsl).
 pub(crate) const MARCH_STATE_BYTES: u64 = 32;
+
+/// The whole of an offscreen Rgba32Float `view` as a target.
+fn offscreen_frame(view: &wgpu::TextureView, width: u32, height: u32) -> RenderTarget<'_> {
+    RenderTarget {
+        view,
+        format: wgpu::TextureFormat::Rgba32Float,
+        width,
+        height,
+    }
+}
 
 /// Bytes of one pixel's `PathSum` (bindings.wgsl).
 pub(crate) const PATH_SUM_BYTES: u64 = 48;
