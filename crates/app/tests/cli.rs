@@ -319,7 +319,13 @@ fn study_quick_runs_end_to_end() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
     assert!(csv.starts_with("scene,method,step_mm"));
-    for m in [",phong,", ",l1,", ",l2,", ",path-1spp (cpu)", ",path-16spp (gpu)"] {
+    for m in [
+        ",phong,",
+        ",l1,",
+        ",l2,",
+        ",path-1spp (cpu)",
+        ",path-16spp (gpu)",
+    ] {
         assert!(csv.contains(m), "{m} missing in\n{csv}");
     }
     for f in ["chart-synthetic.png", "strip-synthetic.png"] {
