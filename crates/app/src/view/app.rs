@@ -257,6 +257,8 @@ impl ViewerApp {
         };
         if let Err(e) = result {
             self.state.error = Some(e.to_string());
+            // A refused path frame would be refused again on every repaint.
+            self.state.path_trace = false;
         }
         self.rs.queue.submit([enc.finish()]);
         if tracing {
@@ -274,7 +276,9 @@ impl ViewerApp {
                 self.state.error = Some(format!(
                     "{rays} rays of this frame were cut short by the driver's loop limit: \
                      the image is incomplete; use a longer step or shadow step"
-                ))
+                ));
+                // Cut paths bias the estimate: stop adding them.
+                self.state.path_trace &= !tracing;
             }
             Err(e) => self.state.error = Some(e.to_string()),
         }
