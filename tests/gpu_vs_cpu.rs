@@ -380,6 +380,14 @@ fn long_shadow_rays_gpu_equals_cpu() {
         let c = compare(&gpu, &cpu, true).unwrap();
         assert!(c.rel_rmse < REL_RMSE, "{}: {c:?}", m.name());
     }
+    // A refining frame of several dispatches (on llvmpipe) joins each pixel's average
+    // once, in the dispatch where its ray ends.
+    let gpu = renderer
+        .render_refined_image(Method::L2, 2, 64, 48)
+        .unwrap();
+    let cpu = lumivol_core::march::refine(&prepared, Method::L2, (64, 48), 2);
+    let c = compare(&gpu.mean, &cpu.mean, true).unwrap();
+    assert!(c.rel_rmse < REL_RMSE, "refined: {c:?}");
 }
 
 /// A frame is split into dispatches that each stay inside llvmpipe's loop budget, so
@@ -609,4 +617,74 @@ fn gpu_path_accumulation_is_exact_and_restarts() {
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     assert!(renderer.accumulate_path(&mut enc, &frame, 0, 0).is_err());
     assert!(renderer.render_path_image(0, 0, w, h).is_err());
+}
+
+/// Refining a march method averages frames with new jitter: the GPU's average of four
+/// frames equals the CPU's twin ([`lumivol_core::march::refine`]) within the march
+/// methods' GPU = CPU bounds; its first frame is the plain frame, bit for bit; the
+/// average moves off the single frame; and a change of method or a new scene restarts
+/// it.
+#[test]
+fn refining_averages_jittered_frames_like_the_cpu() {
+    let ctx = context();
+    let (w, h, frames) = (48, 32, 4);
+    let keep = ["one volume", "pair (spacings, flipped x)"];
+    let mut failures = Vec::new();
+    for (name, scene) in scenes().into_iter().filter(|(n, _)| keep.contains(n)) {
+        let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+        renderer.set_scene(&scene).unwrap();
+        let prepared = PreparedScene::new(&scene);
+        for &method in Method::ALL {
+            let plain = renderer.render_image(method, w, h).unwrap();
+            let first = renderer.render_refined_image(method, 1, w, h).unwrap();
+            assert_eq!(first.mean, plain, "{name} / {}", method.name());
+            let gpu = renderer.render_refined_image(method, frames, w, h).unwrap();
+            assert_eq!(renderer.refine_frames(), frames);
+            assert_eq!(renderer.path_spp(), 0, "a refinement is not a path trace");
+            let cpu = lumivol_core::march::refine(&prepared, method, (w, h), frames);
+            let c = compare(&gpu.mean, &cpu.mean, true).unwrap();
+            let moved = compare(&gpu.mean, &plain, true).unwrap();
+            println!(
+                "{name} / {}: GPU vs CPU {:.2e} (max {:.3}), off the plain frame {:.2e}",
+                method.name(),
+                c.rel_rmse,
+                c.max_abs,
+                moved.rel_rmse
+            );
+            if !(c.rel_rmse < REL_RMSE && c.max_abs < MAX_ABS) {
+                failures.push(format!("{name} / {}: {c:?}", method.name()));
+            }
+            assert!(moved.rel_rmse > 1e-4, "{name}: the jitter did not change");
+            assert!(gpu.std_err.pixels.iter().any(|e| e[0] > 0.0));
+        }
+        // The same method goes on averaging; another restarts it, and so does a new scene.
+        let tex = storage_texture(&ctx, w, h, wgpu::TextureFormat::Rgba32Float);
+        let view = tex.create_view(&Default::default());
+        let frame = RenderTarget {
+            view: &view,
+            format: wgpu::TextureFormat::Rgba32Float,
+            width: w,
+            height: h,
+        };
+        let refine = |r: &mut Renderer, m: Method| {
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            let n = r.refine(&mut enc, &frame, m).unwrap();
+            ctx.queue.submit([enc.finish()]);
+            n
+        };
+        let last = *Method::ALL.last().unwrap();
+        assert_eq!(refine(&mut renderer, last), frames + 1);
+        assert_eq!(refine(&mut renderer, Method::Phong), 1);
+        renderer.set_scene(&scene).unwrap();
+        assert_eq!(renderer.refine_frames(), 0);
+        assert_eq!(refine(&mut renderer, Method::Phong), 1);
+    }
+    assert!(
+        failures.is_empty(),
+        "GPU refinement differs from CPU:\n{}",
+        failures.join("\n")
+    );
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    renderer.set_scene(&demo_scene("pair").unwrap()).unwrap();
+    assert!(renderer.render_refined_image(Method::L1, 0, w, h).is_err());
 }

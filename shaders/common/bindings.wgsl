@@ -50,8 +50,10 @@ struct Scene {
     // 8-bit targets: radiance × exposure_scale through tone map 0 filmic, 1 clamp.
     exposure_scale: f32,
     tone_map: u32,
+    // 1: a march frame joins the running average of jittered frames in path_sums
+    // (lumivol_render::Renderer::refine) instead of standing alone.
+    refining: u32,
     _pad3: u32,
-    _pad4: u32,
 }
 
 struct Volume {
@@ -115,9 +117,11 @@ struct MarchState {
 // dispatches; a frame of one dispatch neither reads nor writes it.
 @group(0) @binding(16) var<storage, read_write> march_states: array<MarchState>;
 
-// A pixel's path-tracing sums over its `count` paths so far (rgb radiance and the
-// collision indicator): the mean and the standard error follow from them. Cleared when
-// the accumulation restarts (lumivol_render::Renderer::accumulate_path).
+// A pixel's sums over its `count` samples so far (rgb radiance and the collision
+// indicator, or alpha): the mean and the standard error follow from them. A sample is
+// a path (path.wgsl) or a refining march frame with its own jitter (march.wgsl).
+// Cleared when the accumulation restarts (lumivol_render::Renderer::accumulate_path,
+// lumivol_render::Renderer::refine).
 struct PathSum {
     sum: vec4f,
     sum2: vec4f,

@@ -254,20 +254,41 @@ fn march_pixel(id: vec2u) {
     if id.x >= scene.width || id.y >= scene.height {
         return;
     }
+    let i = id.y * scene.width + id.x;
+    // A refining frame takes the next seed of this pixel's average, so its jitter is new.
+    var avg: PathSum;
+    var seed = scene.seed;
+    if scene.refining != 0u {
+        avg = path_sums[i];
+        seed = frame_seed(scene.seed, avg.count);
+    }
     let dir = camera_ray_dir(id.x, id.y);
-    let jitter = pixel_jitter(scene.seed, id.x, id.y);
+    let jitter = pixel_jitter(seed, id.x, id.y);
     // One dispatch per frame (no sample limit): a fresh ray, and no state to keep.
     let resumable = scene.samples_per_pass != 0xffffffffu;
-    let i = id.y * scene.width + id.x;
     var st: MarchState; // zeros: not started
     if resumable {
         st = march_states[i];
     }
+    let was_done = st.status == 2u;
     march_ray(scene.cam_origin, dir, jitter, &st);
     if resumable {
         march_states[i] = st;
     }
-    textureStore(output, id, encode_output(vec4f(st.radiance, 1.0 - st.transmittance)));
+    var out = vec4f(st.radiance, 1.0 - st.transmittance);
+    if scene.refining != 0u {
+        // A ray joins the average once, in the dispatch where it ends; a cut ray never.
+        if !was_done && st.status == 2u {
+            avg.sum += out;
+            avg.sum2 += out * out;
+            avg.count += 1u;
+            path_sums[i] = avg;
+        }
+        if avg.count > 0u {
+            out = avg.sum / f32(avg.count);
+        }
+    }
+    textureStore(output, id, encode_output(out));
     if ray_cut {
         atomicAdd(&cut_rays, 1u);
     }

@@ -14,6 +14,10 @@ fn pixel_jitter(seed: u32, x: u32, y: u32) -> f32 {
     return unit_float(pcg_hash(x ^ pcg_hash(y ^ pcg_hash(seed))));
 }
 
+fn frame_seed(seed: u32, frame: u32) -> u32 {
+    return seed + frame;
+}
+
 // The path tracer's PCG32 stream (lumivol_core::rng::Rng), its 64-bit state and
 // increment held as (low, high) u32 pairs: WGSL has no u64.
 struct Rng {

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use lumivol_core::compare::{Comparison, compare, noise_free_rel_rmse, rel_noise};
 use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
-use lumivol_core::truths::{cached_truth, ct_path, study_scenes};
+use lumivol_core::truths::{cached_truth_by, ct_path, study_scenes};
 use lumivol_core::{Image, Method, Scene, Truth};
 use lumivol_render::{GpuContext, Renderer};
 
@@ -42,6 +42,32 @@ pub struct StudyArgs {
     /// the methods from their unshadowed ambient term.
     #[arg(long)]
     ambient: Option<f32>,
+    /// Which path tracer renders the ground truths: auto (the GPU's on a hardware
+    /// adapter; the CPU's on a software one such as lavapipe, where the 2-thread CPU
+    /// tracer is the faster, see `bench --methods path`), gpu or cpu. A GPU truth the
+    /// driver cuts short falls back to the CPU. The CSV's truth_backend_* columns say
+    /// which rendered each truth (cached truths keep theirs).
+    #[arg(long, value_enum, default_value_t = TruthBackend::Auto)]
+    truth_backend: TruthBackend,
+}
+
+/// The tracer of the ground truths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum TruthBackend {
+    Auto,
+    Gpu,
+    Cpu,
+}
+
+impl TruthBackend {
+    /// Whether truths go to the GPU on `adapter`.
+    fn gpu(self, adapter: &wgpu::AdapterInfo) -> bool {
+        match self {
+            TruthBackend::Auto => adapter.device_type != wgpu::DeviceType::Cpu,
+            TruthBackend::Gpu => true,
+            TruthBackend::Cpu => false,
+        }
+    }
 }
 
 /// Added to the scene's seed for the path tracer's own rows, so that they do not reuse
@@ -69,6 +95,8 @@ struct Row {
     /// own Monte Carlo noise taken out with their standard errors).
     free_ms: f64,
     free_ss: f64,
+    /// The tracers that rendered the multiple / single-scattering truths (`cpu`, `gpu`).
+    truth_backends: [String; 2],
 }
 
 impl Row {
@@ -97,6 +125,7 @@ impl Row {
             channels: own.channel_rel_rmse,
             free_ms: free.0,
             free_ss: free.1,
+            truth_backends: Default::default(),
         }
     }
 }
@@ -112,21 +141,23 @@ fn scenes(args: &StudyArgs) -> Result<Vec<(String, Scene)>> {
     Ok(scenes)
 }
 
-/// A path-traced ground truth: its mean, its per-pixel standard error and its relative
-/// noise.
+/// A path-traced ground truth: its mean, its per-pixel standard error, its relative
+/// noise and the tracer that rendered it.
 struct GroundTruth {
     mean: Image,
     std_err: Image,
     noise: f64,
+    backend: String,
 }
 
 impl GroundTruth {
-    fn new(mean: Image, std_err: Image) -> GroundTruth {
+    fn new(mean: Image, std_err: Image, backend: String) -> GroundTruth {
         let noise = rel_noise(&mean, &std_err);
         GroundTruth {
             mean,
             std_err,
             noise,
+            backend,
         }
     }
 
@@ -136,40 +167,62 @@ impl GroundTruth {
     }
 }
 
-/// The path-traced ground truth (cached).
+/// The path-traced ground truth (cached), by the GPU's tracer when `gpu` holds the
+/// renderer (with the scene set), else by the CPU's.
 fn ground_truth(
     scene: &Scene,
     name: &str,
     depth: u32,
     args: &StudyArgs,
     spp: u32,
+    gpu: Option<&mut Renderer>,
 ) -> Result<GroundTruth> {
     let (w, h) = size(args);
-    let bar = ProgressBar::with_draw_target(Some(h as u64), ProgressDrawTarget::stderr());
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} rows, {eta} left").unwrap(),
-    );
-    bar.set_message(format!(
-        "ground truth {name}, depth {}",
-        if depth == 0 {
-            "∞".into()
-        } else {
-            depth.to_string()
+    let rows = "{msg} [{bar:30}] {pos}/{len} rows, {eta} left";
+    let (len, template) = match gpu {
+        Some(_) => (spp, "{msg} [{bar:30}] {pos}/{len} spp (GPU), {eta} left"),
+        None => (h, rows),
+    };
+    let bar = ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr());
+    bar.set_style(ProgressStyle::with_template(template).unwrap());
+    let orders = match depth {
+        0 => "∞".to_string(),
+        d => d.to_string(),
+    };
+    bar.set_message(format!("ground truth {name}, depth {orders}"));
+    let settings = PathSettings {
+        spp,
+        max_depth: depth,
+    };
+    let cpu = || {
+        let prepared = PreparedScene::new(scene);
+        render_path(&prepared, settings, w, h, &|n| bar.set_position(n as u64))
+    };
+    let render = || -> Result<_> {
+        let Some(renderer) = gpu else {
+            return Ok((cpu(), "cpu".to_string()));
+        };
+        match renderer.render_path_image_with(spp, depth, (w, h), &|n| bar.set_position(n as u64)) {
+            Ok(img) => Ok((img, "gpu".to_string())),
+            Err(e @ lumivol_render::RenderError::RaysCut { .. }) => {
+                bar.suspend(|| eprintln!("study: {name}: {e}; the CPU renders this truth"));
+                bar.set_length(h as u64);
+                bar.set_style(ProgressStyle::with_template(rows).unwrap());
+                Ok((cpu(), "cpu".to_string()))
+            }
+            Err(e) => Err(e.into()),
         }
-    ));
-    let r = cached_truth(
+    };
+    let t = cached_truth_by(
         scene,
         name,
-        PathSettings {
-            spp,
-            max_depth: depth,
-        },
+        settings,
         (w, h),
         &args.out.join("cache"),
-        &|n| bar.set_position(n as u64),
+        render,
     )?;
     bar.finish_and_clear();
-    Ok(GroundTruth::new(r.mean, r.std_err))
+    Ok(GroundTruth::new(t.image.mean, t.image.std_err, t.backend))
 }
 
 fn size(args: &StudyArgs) -> (u32, u32) {
@@ -213,8 +266,17 @@ pub fn run(args: StudyArgs) -> Result<()> {
         if let Some(a) = args.ambient {
             scene.light.ambient = [a; 3];
         }
-        let truth_ms = ground_truth(&scene, &name, 0, &args, gt_spp)?;
-        let truth_ss = ground_truth(&scene, &name, 1, &args, gt_spp)?;
+        let on_gpu = args.truth_backend.gpu(&ctx.adapter.get_info());
+        if on_gpu {
+            renderer.set_scene(&scene)?;
+        }
+        let mut truth = |depth| {
+            let gpu = on_gpu.then_some(&mut renderer);
+            ground_truth(&scene, &name, depth, &args, gt_spp, gpu)
+        };
+        let (truth_ms, truth_ss) = (truth(0)?, truth(1)?);
+        let backends = [truth_ms.backend.clone(), truth_ss.backend.clone()];
+        let first_row = rows.len();
         let (gt_ms, noise_ms) = (&truth_ms.mean, truth_ms.noise);
         let (gt_ss, noise_ss) = (&truth_ss.mean, truth_ss.noise);
         let mut defaults = Vec::new();
@@ -282,6 +344,9 @@ pub fn run(args: StudyArgs) -> Result<()> {
                 free,
             ));
         }
+        for r in &mut rows[first_row..] {
+            r.truth_backends = backends.clone();
+        }
         strip(
             gt_ms,
             gt_ss,
@@ -290,9 +355,11 @@ pub fn run(args: StudyArgs) -> Result<()> {
         )?;
         chart(&rows, &name, &args.out.join(format!("chart-{name}.png")))?;
         summary.push(format!(
-            "{name}: ground-truth noise {:.2} % (multiple), {:.2} % (single)",
+            "{name}: ground-truth noise {:.2} % (multiple), {:.2} % (single); rendered by the {} / {} tracer",
             100.0 * noise_ms,
-            100.0 * noise_ss
+            100.0 * noise_ss,
+            backends[0],
+            backends[1]
         ));
         summary.push(equal_error(&rows, &name));
     }
@@ -351,11 +418,11 @@ fn equal_error(rows: &[Row], scene: &str) -> String {
 
 fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
     let mut s = String::from(
-        "scene,method,step_mm,shadow_step_mm,scatter_samples,ms,relrmse_multiple,psnr_multiple_db,relrmse_single,psnr_single_db,scaled_relrmse_multiple,scaled_relrmse_single,relrmse_own_r,relrmse_own_g,relrmse_own_b,relrmse_multiple_noise_free,relrmse_single_noise_free\n",
+        "scene,method,step_mm,shadow_step_mm,scatter_samples,ms,relrmse_multiple,psnr_multiple_db,relrmse_single,psnr_single_db,scaled_relrmse_multiple,scaled_relrmse_single,relrmse_own_r,relrmse_own_g,relrmse_own_b,relrmse_multiple_noise_free,relrmse_single_noise_free,truth_backend_multiple,truth_backend_single\n",
     );
     for r in rows {
         s += &format!(
-            "{},{},{},{},{},{:.3},{:.5},{:.2},{:.5},{:.2},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}\n",
+            "{},{},{},{},{},{:.3},{:.5},{:.2},{:.5},{:.2},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{}\n",
             r.scene,
             r.method,
             r.step_mm,
@@ -372,7 +439,9 @@ fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
             r.channels[1],
             r.channels[2],
             r.free_ms,
-            r.free_ss
+            r.free_ss,
+            r.truth_backends[0],
+            r.truth_backends[1]
         );
     }
     std::fs::write(path, s).with_context(|| format!("{}", path.display()))

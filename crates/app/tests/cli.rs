@@ -302,23 +302,31 @@ fn render_and_bench_on_the_gpu() {
 }
 
 /// The study's pipeline end to end, tiny (its figures are not checked: that is the
-/// full run's job): CSV with every method, a chart and a strip, and a cache hit on rerun.
+/// full run's job): CSV with every method, a chart and a strip, ground truths by the
+/// GPU's tracer when asked, and a cache hit on rerun that keeps what rendered them.
 #[test]
 fn study_quick_runs_end_to_end() {
     let d = temp("study");
     let out = d.join("study");
-    let args = [
-        "study",
-        "--quick",
-        "--scenes",
-        "synthetic",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    let o = lumivol(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
-    assert!(csv.starts_with("scene,method,step_mm"));
+    let run = |backend: &str| {
+        let args = [
+            "study",
+            "--quick",
+            "--scenes",
+            "synthetic",
+            "--truth-backend",
+            backend,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        let o = lumivol(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(out.join("study.csv")).unwrap()
+    };
+    let csv = run("gpu");
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("scene,method,step_mm"));
+    assert!(header.ends_with(",truth_backend_multiple,truth_backend_single"));
     for m in [
         ",phong,",
         ",l1,",
@@ -328,15 +336,24 @@ fn study_quick_runs_end_to_end() {
     ] {
         assert!(csv.contains(m), "{m} missing in\n{csv}");
     }
+    assert!(
+        csv.lines().skip(1).all(|l| l.ends_with(",gpu,gpu")),
+        "{csv}"
+    );
     for f in ["chart-synthetic.png", "strip-synthetic.png"] {
         assert_eq!(&std::fs::read(out.join(f)).unwrap()[1..4], b"PNG", "{f}");
     }
-    let cached = std::fs::read_dir(out.join("cache")).unwrap().count();
-    assert_eq!(cached, 4, "two ground truths, each mean and standard error");
-    assert!(lumivol(&args).status.success());
+    let cached = || std::fs::read_dir(out.join("cache")).unwrap().count();
     assert_eq!(
-        std::fs::read_dir(out.join("cache")).unwrap().count(),
-        4,
-        "rerun uses the cache"
+        cached(),
+        6,
+        "two ground truths: mean, standard error, tracer"
+    );
+    // Asked for the CPU's, the rerun takes the cached GPU truths and says so.
+    let again = run("cpu");
+    assert_eq!(cached(), 6, "rerun uses the cache");
+    assert!(
+        again.lines().skip(1).all(|l| l.ends_with(",gpu,gpu")),
+        "{again}"
     );
 }

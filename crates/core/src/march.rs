@@ -21,8 +21,9 @@ use rayon::prelude::*;
 use crate::camera::Ray;
 use crate::image::Image;
 use crate::math::step_integral;
+use crate::path::{PathImage, mean_and_error};
 use crate::prepared::PreparedScene;
-use crate::rng::pixel_jitter;
+use crate::rng::{frame_seed, pixel_jitter};
 use crate::sample::{GRADIENT_EPS, VolumeSample, sample_volume};
 use crate::source::Source;
 use crate::traversal::{
@@ -80,6 +81,48 @@ pub fn render(
     height: u32,
     progress: &(dyn Fn(u32) + Sync),
 ) -> Image {
+    render_seeded(
+        scene,
+        method,
+        (width, height),
+        scene.settings.seed,
+        progress,
+    )
+}
+
+/// The average of `frames` frames of `method`, frame `f` jittered with seed
+/// [`frame_seed`]`(seed, f)`, and its per-pixel standard error over the frames: what
+/// the viewer's "refine when still" converges to (the twin of
+/// `lumivol_render::Renderer::refine`). The average removes the primary samples'
+/// wood-grain noise, not the method's own bias.
+pub fn refine(scene: &PreparedScene, method: Method, (w, h): (u32, u32), frames: u32) -> PathImage {
+    let n = w as usize * h as usize;
+    let (mut sum, mut sum2) = (vec![[0f64; 4]; n], vec![[0f64; 4]; n]);
+    for f in 0..frames {
+        let seed = frame_seed(scene.settings.seed, f);
+        let img = render_seeded(scene, method, (w, h), seed, &|_| {});
+        for ((s, s2), px) in sum.iter_mut().zip(&mut sum2).zip(&img.pixels) {
+            for c in 0..4 {
+                s[c] += px[c] as f64;
+                s2[c] += (px[c] as f64).powi(2);
+            }
+        }
+    }
+    let (mut mean, mut std_err) = (Image::new(w, h), Image::new(w, h));
+    for (i, (s, s2)) in sum.iter().zip(&sum2).enumerate() {
+        (mean.pixels[i], std_err.pixels[i]) = mean_and_error(*s, *s2, frames);
+    }
+    PathImage { mean, std_err }
+}
+
+/// [`render`] with the jitter of `seed` instead of the scene's own.
+fn render_seeded(
+    scene: &PreparedScene,
+    method: Method,
+    (width, height): (u32, u32),
+    seed: u32,
+    progress: &(dyn Fn(u32) + Sync),
+) -> Image {
     let mut img = Image::new(width, height);
     let done = AtomicU32::new(0);
     img.pixels
@@ -88,7 +131,7 @@ pub fn render(
         .for_each(|(y, row)| {
             for (x, px) in row.iter_mut().enumerate() {
                 let ray = scene.camera.ray(x as u32, y as u32, width, height);
-                let jitter = pixel_jitter(scene.settings.seed, x as u32, y as u32);
+                let jitter = pixel_jitter(seed, x as u32, y as u32);
                 *px = march_ray(scene, method, &ray, jitter);
             }
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);

@@ -110,7 +110,13 @@ fn pixel_estimate(
             sum2[c] += (v[c] as f64).powi(2);
         }
     }
-    let n = ps.spp.max(1) as f64;
+    mean_and_error(sum, sum2, ps.spp)
+}
+
+/// The mean and its standard error per channel (rgb and alpha) of `n` samples with sums
+/// `sum` and sums of squares `sum2` (unbiased variance; no error from one sample).
+pub fn mean_and_error(sum: [f64; 4], sum2: [f64; 4], n: u32) -> ([f32; 4], [f32; 4]) {
+    let n = n.max(1) as f64;
     let mut m = [0.0f32; 4];
     let mut e = [0.0f32; 4];
     for c in 0..4 {

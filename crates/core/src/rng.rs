@@ -21,6 +21,13 @@ pub fn pixel_jitter(seed: u32, x: u32, y: u32) -> f32 {
     unit_float(pcg_hash(x ^ pcg_hash(y ^ pcg_hash(seed))))
 }
 
+/// The jitter seed of frame `frame` of a refinement (the average of march frames with
+/// new jitter, `lumivol_render::Renderer::refine`): frame 0 is the scene's own seed, so
+/// a refinement starts from the plain frame.
+pub fn frame_seed(seed: u32, frame: u32) -> u32 {
+    seed.wrapping_add(frame)
+}
+
 /// A PCG32 stream for the path tracer: one per (seed, pixel, sample).
 #[derive(Clone, Debug)]
 pub struct Rng {

@@ -101,9 +101,10 @@ pub fn truth_key(scene: &Scene, (w, h): (u32, u32), spp: u32, depth: u32) -> u64
 }
 
 /// The path-traced truth of scene `name` at `size` with `spp` paths per pixel and
-/// `max_depth` bounces (0: all orders, 1: single scattering): read from `cache` when a
-/// run with the same key left it there, else rendered (`progress` gets the rows done)
-/// and written there as two EXRs, the mean and its per-pixel standard error.
+/// `max_depth` bounces (0: all orders, 1: single scattering), by the CPU tracer: read
+/// from `cache` when a run with the same key left it there, else rendered (`progress`
+/// gets the rows done) and written there as two EXRs, the mean and its per-pixel
+/// standard error.
 pub fn cached_truth(
     scene: &Scene,
     name: &str,
@@ -112,27 +113,61 @@ pub fn cached_truth(
     cache: &Path,
     progress: &(dyn Fn(u32) + Sync),
 ) -> Result<PathImage> {
+    let render = || {
+        let prepared = PreparedScene::new(scene);
+        let image = render_path(&prepared, settings, size.0, size.1, progress);
+        Ok((image, "cpu".to_string()))
+    };
+    let truth = cached_truth_by(scene, name, settings, size, cache, render)?;
+    Ok(truth.image)
+}
+
+/// A ground truth and what rendered it.
+pub struct CachedTruth {
+    /// Mean and per-pixel standard error.
+    pub image: PathImage,
+    /// The tracer that rendered it, as `render` named it when it ran (`cpu`, `gpu`):
+    /// a truth read from the cache keeps the label it was written with (`cpu` for caches
+    /// written before the label was kept, when only the CPU tracer rendered truths).
+    pub backend: String,
+}
+
+/// [`cached_truth`] with the tracer the caller picks: `render` renders the truth when
+/// the cache has none and names the tracer that did, which is kept beside the EXRs.
+/// Both tracers draw from the same distribution, so a truth in the cache serves
+/// whichever is asked for.
+pub fn cached_truth_by<E: From<crate::error::Error>>(
+    scene: &Scene,
+    name: &str,
+    settings: PathSettings,
+    size: (u32, u32),
+    cache: &Path,
+    render: impl FnOnce() -> std::result::Result<(PathImage, String), E>,
+) -> std::result::Result<CachedTruth, E> {
     let (spp, depth) = (settings.spp, settings.max_depth);
     let k = truth_key(scene, size, spp, depth);
-    let mean_path = cache.join(format!("{name}-depth{depth}-{k:016x}.exr"));
-    let err_path = cache.join(format!("{name}-depth{depth}-{k:016x}-stderr.exr"));
+    let stem = cache.join(format!("{name}-depth{depth}-{k:016x}"));
+    let with = |ext: &str| PathBuf::from(format!("{}{ext}", stem.display()));
+    let (mean_path, err_path, by_path) = (with(".exr"), with("-stderr.exr"), with(".backend"));
     if mean_path.exists() && err_path.exists() {
-        return Ok(PathImage {
+        let backend = match std::fs::read_to_string(&by_path) {
+            Ok(b) => b.trim().to_string(),
+            Err(_) => "cpu".to_string(),
+        };
+        let image = PathImage {
             mean: Image::load_exr(&mean_path)?,
             std_err: Image::load_exr(&err_path)?,
-        });
+        };
+        return Ok(CachedTruth { image, backend });
     }
-    let r = render_path(
-        &PreparedScene::new(scene),
-        settings,
-        size.0,
-        size.1,
-        progress,
-    );
-    std::fs::create_dir_all(cache).map_err(|e| crate::error::Error::io(cache, e))?;
-    r.mean.save(&mean_path)?;
-    r.std_err.save(&err_path)?;
-    Ok(r)
+    let (image, backend) = render()?;
+    let io = |p: &Path, e| crate::error::Error::io(p, e);
+    std::fs::create_dir_all(cache).map_err(|e| io(cache, e))?;
+    // The label first: a truth counts as cached only once both EXRs are there.
+    std::fs::write(&by_path, &backend).map_err(|e| io(&by_path, e))?;
+    image.mean.save(&mean_path)?;
+    image.std_err.save(&err_path)?;
+    Ok(CachedTruth { image, backend })
 }
 
 #[cfg(test)]

@@ -56,7 +56,10 @@ pub struct SceneUniform {
     pub exposure_scale: f32,
     /// 8-bit targets: 0 filmic, 1 clamp ([`ToneMap`]).
     pub tone_map: u32,
-    pub _pad3: [u32; 2],
+    /// 1: a march frame joins the running average of jittered frames; set per frame by
+    /// [`crate::Renderer::refine`].
+    pub refining: u32,
+    pub _pad3: u32,
 }
 
 // `shaders/common/clip.wgsl` tests the planes unrolled, four of them.
@@ -141,7 +144,8 @@ impl SceneUniform {
                 ToneMap::Filmic => 0,
                 ToneMap::Clamp => 1,
             },
-            _pad3: [0; 2],
+            refining: 0,
+            _pad3: 0,
         }
     }
 }
@@ -254,7 +258,7 @@ mod tests {
                 height, cam_up, volume_count, light_dir, step_mm, irradiance, shadow_step_mm,
                 ambient, hg_g, seed, early_termination, max_scatter_samples,
                 scatter_radius_mm, surface_gradient, specular, shininess,
-                empty_space_skipping, samples_per_pass, max_albedo, clip_mask, max_depth, pattern, clip_planes, exposure_scale, tone_map),
+                empty_space_skipping, samples_per_pass, max_albedo, clip_mask, max_depth, pattern, clip_planes, exposure_scale, tone_map, refining),
         );
         assert_layout(
             "Volume",

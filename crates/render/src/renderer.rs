@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use lumivol_core::Method;
-use lumivol_core::path::PathImage;
+use lumivol_core::path::{PathImage, mean_and_error};
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::transfer::LUT_SIZE;
 use lumivol_core::{Image, Scene};
@@ -126,11 +126,12 @@ pub struct Renderer {
     /// Each pixel's march between dispatches (`march_states`), grown as frames of
     /// several dispatches grow; one element while every frame takes one.
     march_states: wgpu::Buffer,
-    /// Each pixel's path-tracing sums (`path_sums`), grown to the largest accumulation.
+    /// Each pixel's sums of paths or refining frames (`path_sums`), grown to the
+    /// largest accumulation.
     path_sums: wgpu::Buffer,
     /// What `path_sums` accumulates; `None` until the next [`Renderer::accumulate_path`]
-    /// starts afresh (a new scene, a reset).
-    path: Option<PathRun>,
+    /// or [`Renderer::refine`] starts afresh (a new scene, a reset).
+    path: Option<Accumulation>,
     /// The driver's loop budget per invocation, if it has one (see [`crate::passes`]).
     loop_budget: Option<u64>,
     textures: Vec<VolumeTexture>,
@@ -143,13 +144,15 @@ pub struct Renderer {
     content: Vec<VolumeContent>,
 }
 
-/// A running path-traced accumulation: its image size, depth limit and paths per pixel.
+/// A running accumulation: paths of the path tracer, or march frames with new jitter;
+/// its kernel, image size, depth limit (paths) and samples per pixel so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct PathRun {
+struct Accumulation {
+    kernel: Kernel,
     width: u32,
     height: u32,
     max_depth: u32,
-    spp: u32,
+    samples: u32,
 }
 
 /// What a visible volume's GPU tables (LUT, majorant grid, volume record) depend on.
@@ -367,7 +370,7 @@ impl Renderer {
         target: &RenderTarget<'_>,
         method: Method,
     ) -> Result<(), RenderError> {
-        self.encode(encoder, target, Kernel::March(method), None, 1)
+        self.encode(encoder, target, Kernel::March(method), None, 1, false)
     }
 
     /// [`Renderer::render`] with GPU timestamps around the pass, written into `timer`
@@ -385,6 +388,7 @@ impl Renderer {
             Kernel::March(method),
             Some(&timer.query),
             1,
+            false,
         )?;
         timer.resolve(encoder);
         Ok(())
@@ -403,22 +407,52 @@ impl Renderer {
         spp: u32,
         max_depth: u32,
     ) -> Result<u32, RenderError> {
-        if self.buffers.is_none() {
-            return Err(RenderError::NoScene);
-        }
         if spp == 0 || spp > MAX_PASSES {
             return Err(RenderError::InvalidScene(format!(
                 "path: spp per call {spp} must be 1..={MAX_PASSES}"
             )));
         }
-        let run = PathRun {
+        self.accumulate(encoder, target, Kernel::Path, max_depth, spp)
+    }
+
+    /// Records one more frame of `method` with new jitter (seed
+    /// [`lumivol_core::rng::frame_seed`] of the pixel's frame count) into the running
+    /// average of such frames, and the average into `target`: while the view is still,
+    /// the wood-grain noise of the primary samples averages away. The average restarts as
+    /// [`Renderer::accumulate_path`]'s does, and when the method changes. Returns the
+    /// frames averaged. A ray the driver cuts short is left out of its pixel's average
+    /// (the frame still reports it through [`Renderer::last_frame_cut_rays`]).
+    pub fn refine(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &RenderTarget<'_>,
+        method: Method,
+    ) -> Result<u32, RenderError> {
+        self.accumulate(encoder, target, Kernel::March(method), 0, 1)
+    }
+
+    /// Adds `samples` samples per pixel of `kernel` to the running accumulation,
+    /// restarting it when it was reset or differs in kernel, size or depth.
+    fn accumulate(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &RenderTarget<'_>,
+        kernel: Kernel,
+        max_depth: u32,
+        samples: u32,
+    ) -> Result<u32, RenderError> {
+        if self.buffers.is_none() {
+            return Err(RenderError::NoScene);
+        }
+        let run = Accumulation {
+            kernel,
             width: target.width,
             height: target.height,
             max_depth,
-            spp: 0,
+            samples: 0,
         };
         let fresh = match self.path {
-            Some(p) => PathRun { spp: 0, ..p } != run,
+            Some(p) => Accumulation { samples: 0, ..p } != run,
             None => true,
         };
         if fresh {
@@ -429,24 +463,34 @@ impl Renderer {
             encoder.clear_buffer(&self.path_sums, 0, None);
             self.path = Some(run);
         }
-        self.encode(encoder, target, Kernel::Path, None, spp)?;
+        self.encode(encoder, target, kernel, None, samples, true)?;
         let run = self.path.as_mut().expect("set above");
-        run.spp += spp;
-        Ok(run.spp)
+        run.samples += samples;
+        Ok(run.samples)
     }
 
-    /// Paths per pixel in the running accumulation (0 when none runs).
+    /// Paths per pixel in the running path-traced accumulation (0 when none runs).
     pub fn path_spp(&self) -> u32 {
-        self.path.map_or(0, |p| p.spp)
+        self.path
+            .filter(|p| p.kernel == Kernel::Path)
+            .map_or(0, |p| p.samples)
     }
 
-    /// Restarts the path-traced accumulation at the next [`Renderer::accumulate_path`].
+    /// Frames in the running refinement of a march method (0 when none runs).
+    pub fn refine_frames(&self) -> u32 {
+        self.path
+            .filter(|p| p.kernel != Kernel::Path)
+            .map_or(0, |p| p.samples)
+    }
+
+    /// Restarts the running accumulation (paths or refining frames) at the next
+    /// [`Renderer::accumulate_path`] or [`Renderer::refine`].
     pub fn reset_path(&mut self) {
         self.path = None;
     }
 
-    /// The running accumulation read back: mean and per-pixel standard error (waits
-    /// for the GPU). `None` when none runs.
+    /// The running accumulation (paths, or refining frames) read back: mean and
+    /// per-pixel standard error (waits for the GPU). `None` when none runs.
     pub fn read_path(&self) -> Result<Option<PathImage>, RenderError> {
         let Some(run) = self.path else {
             return Ok(None);
@@ -467,16 +511,9 @@ impl Renderer {
         let records = bytes.chunks_exact(PATH_SUM_BYTES as usize);
         for ((m, e), rec) in mean.pixels.iter_mut().zip(&mut std_err.pixels).zip(records) {
             let f = |i: usize| bytemuck::pod_read_unaligned::<f32>(&rec[4 * i..4 * i + 4]) as f64;
-            let n = bytemuck::pod_read_unaligned::<u32>(&rec[32..36]).max(1) as f64;
-            for c in 0..4 {
-                let mu = f(c) / n;
-                let var = match n > 1.0 {
-                    true => ((f(4 + c) - n * mu * mu) / (n - 1.0)).max(0.0),
-                    false => 0.0,
-                };
-                m[c] = mu as f32;
-                e[c] = (var / n).sqrt() as f32;
-            }
+            let n = bytemuck::pod_read_unaligned::<u32>(&rec[32..36]);
+            let sums = |at: usize| [f(at), f(at + 1), f(at + 2), f(at + 3)];
+            (*m, *e) = mean_and_error(sums(0), sums(4), n);
         }
         Ok(Some(PathImage { mean, std_err }))
     }
@@ -489,6 +526,18 @@ impl Renderer {
         max_depth: u32,
         width: u32,
         height: u32,
+    ) -> Result<PathImage, RenderError> {
+        self.render_path_image_with(spp, max_depth, (width, height), &|_| {})
+    }
+
+    /// [`Renderer::render_path_image`] that calls `progress` with the paths per pixel
+    /// done after each batch.
+    pub fn render_path_image_with(
+        &mut self,
+        spp: u32,
+        max_depth: u32,
+        (width, height): (u32, u32),
+        progress: &dyn Fn(u32),
     ) -> Result<PathImage, RenderError> {
         if spp == 0 {
             return Err(RenderError::InvalidScene(
@@ -506,6 +555,34 @@ impl Renderer {
             self.queue.submit([enc.finish()]);
             self.check_last_frame()?;
             done += batch;
+            progress(done);
+        }
+        Ok(self.read_path()?.expect("accumulated above"))
+    }
+
+    /// The average of `frames` frames of `method` with new jitter, afresh at `width ×
+    /// height`, read back with its per-pixel standard error over the frames
+    /// ([`Renderer::refine`]; the CPU's twin is [`lumivol_core::march::refine`]).
+    pub fn render_refined_image(
+        &mut self,
+        method: Method,
+        frames: u32,
+        width: u32,
+        height: u32,
+    ) -> Result<PathImage, RenderError> {
+        if frames == 0 || frames > MAX_PASSES {
+            return Err(RenderError::InvalidScene(format!(
+                "refine: frames {frames} must be 1..={MAX_PASSES}"
+            )));
+        }
+        let (_target, view) = self.offscreen(width, height);
+        let frame = offscreen_frame(&view, width, height);
+        self.reset_path();
+        for _ in 0..frames {
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            self.refine(&mut enc, &frame, method)?;
+            self.queue.submit([enc.finish()]);
+            self.check_last_frame()?;
         }
         Ok(self.read_path()?.expect("accumulated above"))
     }
@@ -517,6 +594,7 @@ impl Renderer {
         kernel: Kernel,
         timestamps: Option<&wgpu::QuerySet>,
         paths: u32,
+        accumulating: bool,
     ) -> Result<(), RenderError> {
         let RenderTarget {
             view,
@@ -551,6 +629,7 @@ impl Renderer {
         };
         uniform.max_depth = self.path.map_or(0, |p| p.max_depth);
         let marching = matches!(kernel, Kernel::March(_));
+        uniform.refining = u32::from(accumulating && marching);
         // Only a march of several dispatches keeps per-pixel march states.
         let pixels = if passes > 1 && marching {
             width as u64 * height as u64

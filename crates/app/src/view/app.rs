@@ -15,7 +15,7 @@ use super::loading::Loader;
 use super::panels::{PanelActions, controls, light_from_disc};
 use super::recent::{Recent, default_store, recent_menu};
 use super::shortcuts::{self, Shortcut, next_screenshot_path};
-use super::state::{PATH_NOISE_EVERY, PATH_SPP_LIMIT, ViewerState};
+use super::state::{NOISE_EVERY, StillMode, ViewerState};
 use super::tf_editor::{EditorMemory, histogram};
 
 /// Saving a screenshot after a number of frames, then closing (the smoke test).
@@ -246,23 +246,32 @@ impl ViewerApp {
             height: h,
         };
         let method = self.state.method;
-        let tracing = self.state.path_trace && !self.interacting;
-        let result = match (&self.timer, tracing) {
-            (_, true) => self
-                .renderer
-                .accumulate_path(&mut enc, &frame, 1, 0)
-                .map(|spp| self.state.path_spp = spp),
-            (Some(timer), false) => self.renderer.render_timed(&mut enc, &frame, method, timer),
-            (None, false) => self.renderer.render(&mut enc, &frame, method),
+        // Accumulating: the still view's paths or refining frames.
+        let still = match self.interacting {
+            true => StillMode::Frame,
+            false => self.state.still,
         };
-        if let Err(e) = result {
-            self.state.error = Some(e.to_string());
-            // A refused path frame would be refused again on every repaint.
-            self.state.path_trace = false;
+        let accumulating = still != StillMode::Frame;
+        let result = match (&self.timer, still) {
+            (_, StillMode::Path) => self.renderer.accumulate_path(&mut enc, &frame, 1, 0),
+            (_, StillMode::Refine) => self.renderer.refine(&mut enc, &frame, method),
+            (Some(timer), StillMode::Frame) => self
+                .renderer
+                .render_timed(&mut enc, &frame, method, timer)
+                .map(|()| 0),
+            (None, StillMode::Frame) => self.renderer.render(&mut enc, &frame, method).map(|()| 0),
+        };
+        match result {
+            Ok(n) => self.state.still_samples = n,
+            Err(e) => {
+                self.state.error = Some(e.to_string());
+                // A refused frame would be refused again on every repaint.
+                self.state.still = StillMode::Frame;
+            }
         }
         self.rs.queue.submit([enc.finish()]);
-        if tracing {
-            self.path_noise();
+        if accumulating {
+            self.still_noise();
         } else if let Some(timer) = &self.timer
             && let Ok(ms) = timer.read_ms(&self.rs.device)
         {
@@ -278,7 +287,9 @@ impl ViewerApp {
                      the image is incomplete; use a longer step or shadow step"
                 ));
                 // Cut paths bias the estimate: stop adding them.
-                self.state.path_trace &= !tracing;
+                if accumulating {
+                    self.state.still = StillMode::Frame;
+                }
             }
             Err(e) => self.state.error = Some(e.to_string()),
         }
@@ -286,9 +297,17 @@ impl ViewerApp {
         self.frames += 1;
     }
 
-    /// Whether the still view is path-traced and has not reached its limit yet.
+    /// Whether the still view accumulates and has not reached its limit yet.
     fn refining(&self) -> bool {
-        self.state.path_trace && !self.interacting && self.state.path_spp < PATH_SPP_LIMIT
+        !self.interacting && self.state.still_samples < self.state.still.limit()
+    }
+
+    /// The still view's samples per pixel if it accumulates in `mode`, else 0.
+    fn samples_in(&self, mode: StillMode) -> u32 {
+        match self.state.still == mode {
+            true => self.state.still_samples,
+            false => 0,
+        }
     }
 
     /// Sets the scene on the renderer (which restarts any path tracing); on a refusal
@@ -299,8 +318,8 @@ impl ViewerApp {
             scene.settings.step_mm *= 2.0;
             scene.settings.shadow_step_mm *= 2.0;
         }
-        self.state.path_spp = 0;
-        self.state.path_noise = None;
+        self.state.still_samples = 0;
+        self.state.still_noise = None;
         if let Err(e) = self.renderer.set_scene(&scene) {
             self.state.error = Some(e.to_string());
             if let Some(good) = self.last_good.clone() {
@@ -318,13 +337,14 @@ impl ViewerApp {
         true
     }
 
-    /// Reads the path-traced accumulation back for its noise every few paths per pixel.
-    fn path_noise(&mut self) {
-        if !self.state.path_spp.is_multiple_of(PATH_NOISE_EVERY) {
+    /// Reads the still view's accumulation back for its noise every few samples per
+    /// pixel.
+    fn still_noise(&mut self) {
+        if !self.state.still_samples.is_multiple_of(NOISE_EVERY) {
             return;
         }
         match self.renderer.read_path() {
-            Ok(p) => self.state.path_noise = p.map(|p| p.relative_noise()),
+            Ok(p) => self.state.still_noise = p.map(|p| p.relative_noise()),
             Err(e) => self.state.error = Some(e.to_string()),
         }
     }
@@ -382,7 +402,7 @@ impl ViewerApp {
             .is_some_and(|p| self.frames >= p.after_frames);
         if self.plan.is_some() && !due && !self.refining() {
             // The smoke test asks for N rendered frames: render every frame until then
-            // (path tracing renders every frame by itself, and a touch would restart it).
+            // (an accumulating view renders every frame by itself, and a touch would restart it).
             self.state.touch();
         }
         if (due || self.pending_shot_path.is_some()) && !self.shot_requested {
@@ -415,7 +435,8 @@ impl ViewerApp {
                                 "method": self.state.method.name(),
                                 "frame_ms": self.state.frame_ms.map(|f| f.0),
                                 "render_size": self.state.frame_ms.map(|f| [f.1, f.2]),
-                                "path_spp": self.state.path_spp,
+                                "path_spp": self.samples_in(StillMode::Path),
+                                "refine_frames": self.samples_in(StillMode::Refine),
                                 "window": [img.size[0], img.size[1]],
                             })
                         )

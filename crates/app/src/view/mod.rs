@@ -35,6 +35,10 @@ pub struct ViewArgs {
     /// still view, L2 while dragging).
     #[arg(long, default_value = "l2", value_parser = crate::render_cmd::parse_method)]
     pub method: crate::render_cmd::MethodArg,
+    /// Start with "Refine when still": the still view averages frames of the method
+    /// with new jitter (not with `--method path`, which path-traces it).
+    #[arg(long)]
+    pub refine: bool,
 }
 
 impl Default for ViewArgs {
@@ -44,6 +48,7 @@ impl Default for ViewArgs {
             screenshot: None,
             frames: 3,
             method: crate::render_cmd::MethodArg::Interactive(lumivol_core::Method::L2),
+            refine: false,
         }
     }
 }
@@ -54,8 +59,14 @@ pub fn run(args: ViewArgs) -> Result<()> {
     let mut state = ViewerState::new(scene);
     // `--method path` starts path tracing the still view, with L2 while dragging.
     match crate::render_cmd::to_method(args.method) {
+        Some(m) if args.refine => (state.method, state.still) = (m, state::StillMode::Refine),
         Some(m) => state.method = m,
-        None => state.path_trace = true,
+        None if args.refine => {
+            return Err(anyhow!(
+                "--refine: the path tracer refines itself; drop --refine or pick phong, l1, l2-paper or l2"
+            ));
+        }
+        None => state.still = state::StillMode::Path,
     }
     let plan = args.screenshot.map(|path| ScreenshotPlan {
         path,

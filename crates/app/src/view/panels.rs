@@ -8,7 +8,7 @@ use lumivol_core::display::ToneMap;
 use lumivol_core::scene::AutoKind;
 
 use super::clip_panel::{clip_planes, crop_box};
-use super::state::{ViewerState, presets};
+use super::state::{StillMode, ViewerState, presets};
 use super::tf_editor::{EditorMemory, tf_editor};
 
 /// What the panel asks the app to do that needs more than the state (files, GPU).
@@ -63,6 +63,45 @@ pub fn controls(
     act
 }
 
+/// What the still view does: one frame, the method refined with new jitter, or the
+/// path tracer; and how far its accumulation has come.
+fn still_mode(ui: &mut egui::Ui, state: &mut ViewerState) {
+    let options = [
+        (
+            StillMode::Frame,
+            "One frame",
+            "The method above, one frame, as while you drag.",
+        ),
+        (
+            StillMode::Refine,
+            "Refine when still",
+            "Averages frames of the method above with new jitter while the view is still: its wood-grain noise goes, its bias stays.",
+        ),
+        (
+            StillMode::Path,
+            "Path trace when still (ground truth)",
+            "The view converges to the path tracer's image while it is still; the method above shows while you drag.",
+        ),
+    ];
+    ui.horizontal_wrapped(|ui| {
+        for (mode, label, hint) in options {
+            let r = ui.radio_value(&mut state.still, mode, label);
+            if r.on_hover_text(hint).changed() {
+                state.touch();
+            }
+        }
+    });
+    let what = match state.still {
+        StillMode::Frame => return,
+        StillMode::Refine => format!("refine: {} frames", state.still_samples),
+        StillMode::Path => format!("path: {} spp", state.still_samples),
+    };
+    match state.still_noise {
+        Some(n) => ui.label(format!("{what}, noise {:.1} %", 100.0 * n)),
+        None => ui.label(what),
+    };
+}
+
 fn method_and_quality(ui: &mut egui::Ui, state: &mut ViewerState) {
     ui.horizontal(|ui| {
         for &m in Method::ALL {
@@ -71,26 +110,7 @@ fn method_and_quality(ui: &mut egui::Ui, state: &mut ViewerState) {
             }
         }
     });
-    let trace = ui.checkbox(
-        &mut state.path_trace,
-        "Path trace when still (ground truth)",
-    );
-    if trace
-        .on_hover_text("The view converges to the path tracer's image while it is still; the method above shows while you drag.")
-        .changed()
-    {
-        state.touch();
-    }
-    if state.path_trace {
-        match state.path_noise {
-            Some(n) => ui.label(format!(
-                "path: {} spp, noise {:.1} %",
-                state.path_spp,
-                100.0 * n
-            )),
-            None => ui.label(format!("path: {} spp", state.path_spp)),
-        };
-    }
+    still_mode(ui, state);
     let st = &mut state.scene.settings;
     let mut changed = false;
     changed |= ui
@@ -368,19 +388,32 @@ mod tests {
     }
 
     #[test]
-    fn the_path_checkbox_turns_path_tracing_on_and_shows_its_spp() {
+    fn the_still_modes_turn_path_tracing_and_refinement_on_and_show_their_count() {
         let mut h = harness();
         h.run();
         h.state_mut().state.dirty = false;
         h.get_by_label("Path trace when still (ground truth)")
             .click();
         h.run();
-        assert!(h.state().state.path_trace);
+        assert_eq!(h.state().state.still, StillMode::Path);
         assert!(h.state().state.dirty);
-        h.state_mut().state.path_spp = 48;
-        h.state_mut().state.path_noise = Some(0.031);
+        h.state_mut().state.still_samples = 48;
+        h.state_mut().state.still_noise = Some(0.031);
         h.run();
         h.get_by_label("path: 48 spp, noise 3.1 %");
+        h.state_mut().state.dirty = false;
+        h.get_by_label("Refine when still").click();
+        h.run();
+        assert_eq!(h.state().state.still, StillMode::Refine);
+        assert!(h.state().state.dirty);
+        h.state_mut().state.still_samples = 12;
+        h.state_mut().state.still_noise = None;
+        h.run();
+        h.get_by_label("refine: 12 frames");
+        h.get_by_label("One frame").click();
+        h.run();
+        assert_eq!(h.state().state.still, StillMode::Frame);
+        assert!(h.query_by_label_contains("refine:").is_none());
     }
 
     /// Clicks the curve whose hint contains `hint` at `s` and value `v` (both 0..1).

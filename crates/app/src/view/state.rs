@@ -30,21 +30,51 @@ pub struct ViewerState {
     /// The light sits at the camera and follows it (VTK's default headlight) instead of
     /// staying fixed in the world.
     pub headlight: bool,
-    /// Path-trace the still view towards the ground truth, one path per pixel a frame up
-    /// to [`PATH_SPP_LIMIT`]; the chosen method shows while the view is dragged.
-    pub path_trace: bool,
-    /// Paths per pixel the still view has accumulated (0: none yet).
-    pub path_spp: u32,
+    /// What the still view does after its first frame: nothing more, refine the
+    /// chosen method, or path-trace towards the ground truth.
+    pub still: StillMode,
+    /// Samples per pixel the still view has accumulated: paths, or refining frames
+    /// (0: none yet).
+    pub still_samples: u32,
     /// The accumulation's relative noise (rms standard error / rms mean), refreshed
-    /// every [`PATH_NOISE_EVERY`] paths per pixel.
-    pub path_noise: Option<f64>,
+    /// every [`NOISE_EVERY`] samples per pixel.
+    pub still_noise: Option<f64>,
+}
+
+/// What the viewer renders while the view is still; dragging always shows one frame of
+/// the chosen method at the reduced resolution.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StillMode {
+    /// One frame of the chosen method.
+    Frame,
+    /// The chosen method's frames with new jitter, averaged, one a frame up to
+    /// [`REFINE_FRAME_LIMIT`]: its wood-grain noise averages away (its bias stays).
+    Refine,
+    /// The path tracer, one path per pixel a frame up to [`PATH_SPP_LIMIT`]: the view
+    /// converges to the ground truth.
+    Path,
+}
+
+impl StillMode {
+    /// The most samples per pixel the still view accumulates in this mode.
+    pub fn limit(self) -> u32 {
+        match self {
+            StillMode::Frame => 0,
+            StillMode::Refine => REFINE_FRAME_LIMIT,
+            StillMode::Path => PATH_SPP_LIMIT,
+        }
+    }
 }
 
 /// Paths per pixel after which the viewer's path tracing stops refining.
 pub const PATH_SPP_LIMIT: u32 = 4096;
 
-/// How often (paths per pixel) the viewer reads the accumulation back for its noise.
-pub const PATH_NOISE_EVERY: u32 = 16;
+/// Jittered frames after which the viewer's refinement of a method stops: the jitter's
+/// noise is then below a tenth of one frame's (1/√256 = 1/16).
+pub const REFINE_FRAME_LIMIT: u32 = 256;
+
+/// How often (samples per pixel) the viewer reads the accumulation back for its noise.
+pub const NOISE_EVERY: u32 = 16;
 
 impl ViewerState {
     /// A state showing `scene`.
@@ -59,9 +89,9 @@ impl ViewerState {
             error: None,
             frame_ms: None,
             headlight: false,
-            path_trace: false,
-            path_spp: 0,
-            path_noise: None,
+            still: StillMode::Frame,
+            still_samples: 0,
+            still_noise: None,
         }
     }
 
