@@ -385,7 +385,7 @@ fn long_shadow_rays_gpu_equals_cpu() {
     let gpu = renderer
         .render_refined_image(Method::L2, 2, 64, 48)
         .unwrap();
-    let cpu = lumivol_core::march::refine(&prepared, Method::L2, (64, 48), 2);
+    let cpu = lumivol_core::march::refine(&prepared, Method::L2, (64, 48), 2).unwrap();
     let c = compare(&gpu.mean, &cpu.mean, true).unwrap();
     assert!(c.rel_rmse < REL_RMSE, "refined: {c:?}");
 }
@@ -641,7 +641,7 @@ fn refining_averages_jittered_frames_like_the_cpu() {
             let gpu = renderer.render_refined_image(method, frames, w, h).unwrap();
             assert_eq!(renderer.refine_frames(), frames);
             assert_eq!(renderer.path_spp(), 0, "a refinement is not a path trace");
-            let cpu = lumivol_core::march::refine(&prepared, method, (w, h), frames);
+            let cpu = lumivol_core::march::refine(&prepared, method, (w, h), frames).unwrap();
             let c = compare(&gpu.mean, &cpu.mean, true).unwrap();
             let moved = compare(&gpu.mean, &plain, true).unwrap();
             println!(
@@ -687,4 +687,7 @@ fn refining_averages_jittered_frames_like_the_cpu() {
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
     renderer.set_scene(&demo_scene("pair").unwrap()).unwrap();
     assert!(renderer.render_refined_image(Method::L1, 0, w, h).is_err());
+    let pair = demo_scene("pair").unwrap();
+    let prepared = PreparedScene::new(&pair);
+    assert!(lumivol_core::march::refine(&prepared, Method::L1, (w, h), 0).is_err());
 }

@@ -60,10 +60,10 @@ enum TruthBackend {
 }
 
 impl TruthBackend {
-    /// Whether truths go to the GPU on `adapter`.
-    fn gpu(self, adapter: &wgpu::AdapterInfo) -> bool {
+    /// Whether truths go to the GPU on an adapter of type `device`.
+    fn gpu(self, device: wgpu::DeviceType) -> bool {
         match self {
-            TruthBackend::Auto => adapter.device_type != wgpu::DeviceType::Cpu,
+            TruthBackend::Auto => device != wgpu::DeviceType::Cpu,
             TruthBackend::Gpu => true,
             TruthBackend::Cpu => false,
         }
@@ -266,7 +266,7 @@ pub fn run(args: StudyArgs) -> Result<()> {
         if let Some(a) = args.ambient {
             scene.light.ambient = [a; 3];
         }
-        let on_gpu = args.truth_backend.gpu(&ctx.adapter.get_info());
+        let on_gpu = args.truth_backend.gpu(ctx.adapter.get_info().device_type);
         if on_gpu {
             renderer.set_scene(&scene)?;
         }
@@ -567,4 +567,28 @@ fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wgpu::DeviceType;
+
+    /// `auto` leaves a software rasteriser's truths to the CPU and gives every other
+    /// adapter's to its GPU; `gpu` and `cpu` are what they say.
+    #[test]
+    fn auto_truths_go_to_hardware_gpus_only() {
+        let all = [
+            DeviceType::Cpu,
+            DeviceType::DiscreteGpu,
+            DeviceType::IntegratedGpu,
+            DeviceType::VirtualGpu,
+            DeviceType::Other,
+        ];
+        for d in all {
+            assert_eq!(TruthBackend::Auto.gpu(d), d != DeviceType::Cpu, "{d:?}");
+            assert!(TruthBackend::Gpu.gpu(d));
+            assert!(!TruthBackend::Cpu.gpu(d));
+        }
+    }
 }

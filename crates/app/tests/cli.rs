@@ -161,6 +161,11 @@ fn bad_input_exits_1_with_a_message() {
     let d = temp("bad");
     let out = d.join("x.png");
     let out = out.to_str().unwrap();
+    // Refused before any scene loads or window opens.
+    assert_user_error(
+        &lumivol(&["view", "--method", "path", "--refine"]),
+        "--refine: the path tracer refines itself",
+    );
     assert_user_error(
         &lumivol(&[
             "render",

@@ -19,6 +19,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::camera::Ray;
+use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::math::step_integral;
 use crate::path::{PathImage, mean_and_error};
@@ -94,8 +95,19 @@ pub fn render(
 /// [`frame_seed`]`(seed, f)`, and its per-pixel standard error over the frames: what
 /// the viewer's "refine when still" converges to (the twin of
 /// `lumivol_render::Renderer::refine`). The average removes the primary samples'
-/// wood-grain noise, not the method's own bias.
-pub fn refine(scene: &PreparedScene, method: Method, (w, h): (u32, u32), frames: u32) -> PathImage {
+/// wood-grain noise, not the method's own bias. No frames is an error.
+pub fn refine(
+    scene: &PreparedScene,
+    method: Method,
+    (w, h): (u32, u32),
+    frames: u32,
+) -> Result<PathImage> {
+    if frames == 0 {
+        return Err(Error::invalid(
+            "frames",
+            "a refinement averages at least 1 frame",
+        ));
+    }
     let n = w as usize * h as usize;
     let (mut sum, mut sum2) = (vec![[0f64; 4]; n], vec![[0f64; 4]; n]);
     for f in 0..frames {
@@ -112,7 +124,7 @@ pub fn refine(scene: &PreparedScene, method: Method, (w, h): (u32, u32), frames:
     for (i, (s, s2)) in sum.iter().zip(&sum2).enumerate() {
         (mean.pixels[i], std_err.pixels[i]) = mean_and_error(*s, *s2, frames);
     }
-    PathImage { mean, std_err }
+    Ok(PathImage { mean, std_err })
 }
 
 /// [`render`] with the jitter of `seed` instead of the scene's own.

@@ -40,6 +40,7 @@ pub struct PathSettings {
 }
 
 /// The estimate and its own noise.
+#[derive(Clone, Debug)]
 pub struct PathImage {
     /// Mean radiance per pixel; alpha is the fraction of primary paths that collided.
     pub mean: Image,

@@ -146,8 +146,7 @@ pub fn cached_truth_by<E: From<crate::error::Error>>(
 ) -> std::result::Result<CachedTruth, E> {
     let (spp, depth) = (settings.spp, settings.max_depth);
     let k = truth_key(scene, size, spp, depth);
-    let stem = cache.join(format!("{name}-depth{depth}-{k:016x}"));
-    let with = |ext: &str| PathBuf::from(format!("{}{ext}", stem.display()));
+    let with = |ext: &str| cache.join(format!("{name}-depth{depth}-{k:016x}{ext}"));
     let (mean_path, err_path, by_path) = (with(".exr"), with("-stderr.exr"), with(".backend"));
     if mean_path.exists() && err_path.exists() {
         let backend = match std::fs::read_to_string(&by_path) {
@@ -173,6 +172,47 @@ pub fn cached_truth_by<E: From<crate::error::Error>>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A truth rendered once keeps the name of its tracer beside its EXRs: a cache hit
+    /// returns it without rendering, a cache without the name is the CPU's (written
+    /// before names were kept), and a cache missing an EXR is rendered again.
+    #[test]
+    fn cached_truths_keep_their_tracer() {
+        let dir = std::env::temp_dir().join(format!("lumivol-truths-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let scene = demo_scene("pair").unwrap();
+        let settings = PathSettings {
+            spp: 4,
+            max_depth: 0,
+        };
+        let mut mean = Image::new(4, 3);
+        mean.pixels[5] = [0.25, 0.5, 1.0, 1.0];
+        let fake = PathImage {
+            mean: mean.clone(),
+            std_err: Image::new(4, 3),
+        };
+        let get = |render: &dyn Fn() -> (PathImage, String)| {
+            cached_truth_by::<crate::error::Error>(&scene, "s", settings, (4, 3), &dir, || {
+                Ok(render())
+            })
+            .unwrap()
+        };
+        let first = get(&|| (fake.clone(), "gpu".into()));
+        assert_eq!((first.backend.as_str(), &first.image.mean), ("gpu", &mean));
+        let hit = get(&|| panic!("a cached truth is not rendered again"));
+        assert_eq!((hit.backend.as_str(), &hit.image.mean), ("gpu", &mean));
+        let files: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        assert_eq!(files.len(), 3, "{files:?}");
+        let named = |ext: &str| files.iter().find(|f| f.to_string_lossy().ends_with(ext));
+        std::fs::remove_file(named(".backend").unwrap()).unwrap();
+        assert_eq!(get(&|| panic!("cached")).backend, "cpu");
+        std::fs::remove_file(named("-stderr.exr").unwrap()).unwrap();
+        assert_eq!(get(&|| (fake.clone(), "cpu".into())).backend, "cpu");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     /// The study's T2 shows both volumes: its plane passes through the view's centre and
     /// faces away from the camera, cutting the T1 and not the FA; no other scene is cut.

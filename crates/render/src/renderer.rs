@@ -420,8 +420,11 @@ impl Renderer {
     /// average of such frames, and the average into `target`: while the view is still,
     /// the wood-grain noise of the primary samples averages away. The average restarts as
     /// [`Renderer::accumulate_path`]'s does, and when the method changes. Returns the
-    /// frames averaged. A ray the driver cuts short is left out of its pixel's average
-    /// (the frame still reports it through [`Renderer::last_frame_cut_rays`]).
+    /// frames recorded. A pixel's ray joins its average when it ends, so a ray the
+    /// driver cuts short in a frame's last dispatch is left out of that pixel's average
+    /// (its count is then below the frames recorded); the frame reports such rays
+    /// through [`Renderer::last_frame_cut_rays`], and a caller that wants an unbiased
+    /// average stops refining there, as the viewer does.
     pub fn refine(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -570,10 +573,10 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> Result<PathImage, RenderError> {
-        if frames == 0 || frames > MAX_PASSES {
-            return Err(RenderError::InvalidScene(format!(
-                "refine: frames {frames} must be 1..={MAX_PASSES}"
-            )));
+        if frames == 0 {
+            return Err(RenderError::InvalidScene(
+                "refine: frames must be at least 1".into(),
+            ));
         }
         let (_target, view) = self.offscreen(width, height);
         let frame = offscreen_frame(&view, width, height);

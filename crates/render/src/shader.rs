@@ -531,7 +531,10 @@ mod tests {
             "main",
             "march::render's and path::render_path's per-pixel loop",
         ),
-        ("march_pixel", "march::render's per-pixel body"),
+        (
+            "march_pixel",
+            "march::render's per-pixel body and march::refine's sums",
+        ),
         (
             "path_pixel",
             "path::pixel_estimate's body, one sample per dispatch",

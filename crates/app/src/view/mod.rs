@@ -55,17 +55,17 @@ impl Default for ViewArgs {
 
 /// Opens the viewer window.
 pub fn run(args: ViewArgs) -> Result<()> {
+    if args.refine && crate::render_cmd::to_method(args.method).is_none() {
+        return Err(anyhow!(
+            "--refine: the path tracer refines itself; drop --refine or pick phong, l1, l2-paper or l2"
+        ));
+    }
     let scene = args.scene.scene()?;
     let mut state = ViewerState::new(scene);
     // `--method path` starts path tracing the still view, with L2 while dragging.
     match crate::render_cmd::to_method(args.method) {
         Some(m) if args.refine => (state.method, state.still) = (m, state::StillMode::Refine),
         Some(m) => state.method = m,
-        None if args.refine => {
-            return Err(anyhow!(
-                "--refine: the path tracer refines itself; drop --refine or pick phong, l1, l2-paper or l2"
-            ));
-        }
         None => state.still = state::StillMode::Path,
     }
     let plan = args.screenshot.map(|path| ScreenshotPlan {
