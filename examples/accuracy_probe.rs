@@ -8,14 +8,17 @@
 //!
 //!     cargo run --release -p lumivol-core --example accuracy_probe -- \
 //!         [--size 96x72] [--spp 512] [--ambient A] [--cache target/study/cache] \
-//!         [--scenes synthetic,mni,ct] [--only mni-T1,…] [--methods l1,l2]
+//!         [--scenes synthetic,mni,ct] [--only mni-T1,…] [--methods l1,l2] [--refine N]
 //!
 //! Without `--ambient` the scenes keep their own ambient (as `study` without it).
+//! `--refine N` (N ≥ 2) adds a row per method for the average of N frames with new jitter
+//! (`march::refine`, the viewer's "Refine when still"), named `METHOD xN`, its time that
+//! of all N frames: how much of a method's error is the jitter's noise.
 
 use std::path::PathBuf;
 
 use lumivol_core::compare::{compare, noise_free_rel_rmse, rel_noise};
-use lumivol_core::march::render;
+use lumivol_core::march::{refine, render};
 use lumivol_core::path::PathSettings;
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::truths::{cached_truth, study_scenes};
@@ -29,6 +32,7 @@ struct Args {
     groups: Vec<String>,
     only: Option<Vec<String>>,
     methods: Vec<Method>,
+    refine: u32,
 }
 
 fn list(v: String) -> Vec<String> {
@@ -44,6 +48,7 @@ fn parse() -> Result<Args, String> {
         groups: list("synthetic,mni,ct".into()),
         only: None,
         methods: Method::ALL.to_vec(),
+        refine: 1,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -72,12 +77,13 @@ fn parse() -> Result<Args, String> {
                     .map(|n| Method::from_name(n).ok_or(format!("--methods: unknown {n:?}")))
                     .collect::<Result<_, _>>()?
             }
+            "--refine" => a.refine = value.parse().map_err(|_| "--refine: not a count")?,
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
     let ambient_ok = a.ambient.is_none_or(|v| v.is_finite() && v >= 0.0);
-    if a.size.0 == 0 || a.size.1 == 0 || a.spp == 0 || !ambient_ok {
-        return Err("--size and --spp must be positive, --ambient finite and ≥ 0".into());
+    if a.size.0 == 0 || a.size.1 == 0 || a.spp == 0 || a.refine == 0 || !ambient_ok {
+        return Err("--size, --spp and --refine must be positive, --ambient finite and ≥ 0".into());
     }
     Ok(a)
 }
@@ -111,9 +117,27 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         };
         let (single, multiple) = (truth(1)?, truth(0)?);
         let prepared = PreparedScene::new(&scene);
-        for &m in &a.methods {
+        let runs = if a.refine > 1 {
+            vec![1, a.refine]
+        } else {
+            vec![1]
+        };
+        for (&m, frames) in a
+            .methods
+            .iter()
+            .flat_map(|m| runs.iter().map(move |&f| (m, f)))
+        {
             let start = std::time::Instant::now();
-            let img = render(&prepared, m, a.size.0, a.size.1, &|_| {});
+            let (img, row) = match frames {
+                1 => (
+                    render(&prepared, m, a.size.0, a.size.1, &|_| {}),
+                    m.name().to_string(),
+                ),
+                n => (
+                    refine(&prepared, m, a.size, n)?.mean,
+                    format!("{} x{n}", m.name()),
+                ),
+            };
             let ms = start.elapsed().as_secs_f64() * 1e3;
             let (label, t) = match m.truth() {
                 Truth::Single => ("single", &single),
@@ -122,8 +146,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             let c = compare(&img, &t.mean, true)?;
             let free = noise_free_rel_rmse(&img, &t.mean, &t.std_err, true)?;
             println!(
-                "{name}\t{}\t{label}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{:.1}\t{ms:.0}",
-                m.name(),
+                "{name}\t{row}\t{label}\t{:.1}\t{:.1}\t{:.1}\t{:.3}\t{:.1}\t{ms:.0}",
                 100.0 * c.rel_rmse,
                 100.0 * c.scaled_rel_rmse,
                 100.0 * free,

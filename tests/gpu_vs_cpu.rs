@@ -63,6 +63,29 @@ fn storage_texture(ctx: &GpuContext, w: u32, h: u32, format: wgpu::TextureFormat
     })
 }
 
+/// A target over all of a `w × h` texture's `view`.
+fn target(
+    view: &wgpu::TextureView,
+    format: wgpu::TextureFormat,
+    w: u32,
+    h: u32,
+) -> RenderTarget<'_> {
+    RenderTarget {
+        view,
+        format,
+        width: w,
+        height: h,
+    }
+}
+
+/// Records `record` into a fresh encoder, submits it and returns what `record` returned.
+fn submit<T>(ctx: &GpuContext, record: impl FnOnce(&mut wgpu::CommandEncoder) -> T) -> T {
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    let out = record(&mut enc);
+    ctx.queue.submit([enc.finish()]);
+    out
+}
+
 fn scenes() -> Vec<(&'static str, Scene)> {
     let ml = Arc::new(marschner_lobb_volume(64, 1.0));
     let tf = |name| TransferFunction::preset(name).unwrap();
@@ -186,15 +209,10 @@ fn display_targets_match_the_cpu_tone_map() {
             tone_map,
         };
         renderer.set_scene(&scene).unwrap();
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        let frame = RenderTarget {
-            view: &view,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            width: w,
-            height: h,
-        };
-        renderer.render(&mut enc, &frame, Method::L1).unwrap();
-        ctx.queue.submit([enc.finish()]);
+        let frame = target(&view, wgpu::TextureFormat::Rgba8Unorm, w, h);
+        submit(&ctx, |enc| {
+            renderer.render(enc, &frame, Method::L1).unwrap()
+        });
         let gpu = read_texture(&ctx.device, &ctx.queue, &tex).unwrap();
         let cpu_linear = render(&PreparedScene::new(&scene), Method::L1, w, h, &|_| {});
         let cpu = cpu_linear.displayed(&scene.display).to_srgb8();
@@ -577,17 +595,9 @@ fn gpu_path_accumulation_is_exact_and_restarts() {
     let once = renderer.render_path_image(32, 0, w, h).unwrap();
     let tex = storage_texture(&ctx, w, h, wgpu::TextureFormat::Rgba32Float);
     let view = tex.create_view(&Default::default());
-    let frame = RenderTarget {
-        view: &view,
-        format: wgpu::TextureFormat::Rgba32Float,
-        width: w,
-        height: h,
-    };
+    let frame = target(&view, wgpu::TextureFormat::Rgba32Float, w, h);
     let accumulate = |r: &mut Renderer, spp: u32| {
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        let total = r.accumulate_path(&mut enc, &frame, spp, 0).unwrap();
-        ctx.queue.submit([enc.finish()]);
-        total
+        submit(&ctx, |enc| r.accumulate_path(enc, &frame, spp, 0).unwrap())
     };
     renderer.reset_path();
     assert_eq!(renderer.path_spp(), 0);
@@ -660,18 +670,9 @@ fn refining_averages_jittered_frames_like_the_cpu() {
         // The same method goes on averaging; another restarts it, and so does a new scene.
         let tex = storage_texture(&ctx, w, h, wgpu::TextureFormat::Rgba32Float);
         let view = tex.create_view(&Default::default());
-        let frame = RenderTarget {
-            view: &view,
-            format: wgpu::TextureFormat::Rgba32Float,
-            width: w,
-            height: h,
-        };
-        let refine = |r: &mut Renderer, m: Method| {
-            let mut enc = ctx.device.create_command_encoder(&Default::default());
-            let n = r.refine(&mut enc, &frame, m).unwrap();
-            ctx.queue.submit([enc.finish()]);
-            n
-        };
+        let frame = target(&view, wgpu::TextureFormat::Rgba32Float, w, h);
+        let refine =
+            |r: &mut Renderer, m: Method| submit(&ctx, |enc| r.refine(enc, &frame, m).unwrap());
         let last = *Method::ALL.last().unwrap();
         assert_eq!(refine(&mut renderer, last), frames + 1);
         assert_eq!(refine(&mut renderer, Method::Phong), 1);
