@@ -277,7 +277,8 @@ fn march_pixel(id: vec2u) {
     }
     var out = vec4f(st.radiance, 1.0 - st.transmittance);
     if scene.refining != 0u {
-        // A ray joins the average once, in the dispatch where it ends; a cut ray never.
+        // A ray joins the average once, in the dispatch where it ends; one still
+        // unfinished after the frame's last dispatch (cut by the driver) never does.
         if !was_done && st.status == 2u {
             avg.sum += out;
             avg.sum2 += out * out;

@@ -547,20 +547,16 @@ impl Renderer {
                 "path: spp must be at least 1".into(),
             ));
         }
-        let (_target, view) = self.offscreen(width, height);
-        let frame = offscreen_frame(&view, width, height);
-        self.reset_path();
-        let mut done = 0;
-        while done < spp {
-            let batch = (spp - done).min(PATH_BATCH);
-            let mut enc = self.device.create_command_encoder(&Default::default());
-            self.accumulate_path(&mut enc, &frame, batch, max_depth)?;
-            self.queue.submit([enc.finish()]);
-            self.check_last_frame()?;
-            done += batch;
-            progress(done);
-        }
-        Ok(self.read_path()?.expect("accumulated above"))
+        let batch = |call: u32| (spp - call * PATH_BATCH).min(PATH_BATCH);
+        self.accumulate_offscreen(
+            (width, height),
+            spp.div_ceil(PATH_BATCH),
+            |r, enc, frame, call| {
+                let done = r.accumulate_path(enc, frame, batch(call), max_depth)?;
+                progress(done);
+                Ok(())
+            },
+        )
     }
 
     /// The average of `frames` frames of `method` with new jitter, afresh at `width ×
@@ -578,12 +574,31 @@ impl Renderer {
                 "refine: frames must be at least 1".into(),
             ));
         }
+        self.accumulate_offscreen((width, height), frames, |r, enc, frame, _| {
+            r.refine(enc, frame, method).map(|_| ())
+        })
+    }
+
+    /// Restarts the accumulation, then records `calls` submissions of `record` (given
+    /// the call's index) into an offscreen `width × height` target, each checked for
+    /// rays the driver cut, and reads the accumulation back.
+    fn accumulate_offscreen(
+        &mut self,
+        (width, height): (u32, u32),
+        calls: u32,
+        mut record: impl FnMut(
+            &mut Self,
+            &mut wgpu::CommandEncoder,
+            &RenderTarget<'_>,
+            u32,
+        ) -> Result<(), RenderError>,
+    ) -> Result<PathImage, RenderError> {
         let (_target, view) = self.offscreen(width, height);
         let frame = offscreen_frame(&view, width, height);
         self.reset_path();
-        for _ in 0..frames {
+        for call in 0..calls {
             let mut enc = self.device.create_command_encoder(&Default::default());
-            self.refine(&mut enc, &frame, method)?;
+            record(self, &mut enc, &frame, call)?;
             self.queue.submit([enc.finish()]);
             self.check_last_frame()?;
         }
