@@ -25,7 +25,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Open the viewer: a scene file, a built-in demo or volume files (default: demo pair).
+    /// Open the viewer: a scene file, a built-in demo or volume files (default: demo mni).
     View(view::ViewArgs),
     /// Render a scene file, a built-in demo or volume files to PNG (sRGB) or EXR (linear).
     Render(render_cmd::RenderArgs),

@@ -81,6 +81,12 @@ pub struct RenderArgs {
     /// Also write the path tracer's per-pixel standard error to this EXR.
     #[arg(long)]
     std_err_out: Option<PathBuf>,
+    /// Also write the scene as rendered (its overrides applied) to this scene file
+    /// (.json); built-in volumes are written beside it as STEM-I-NAME.raw with a
+    /// .raw.json sidecar, so that another program (or `lumivol render SCENE.json`) can
+    /// open a demo.
+    #[arg(long)]
+    save_scene: Option<PathBuf>,
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
@@ -92,6 +98,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
         bail!(
             "--out {}: the file name must end in .png or .exr",
             args.out.display()
+        );
+    }
+    if let Some(p) = &args.save_scene
+        && !lumivol_core::scene_file::is_scene_file(p)
+    {
+        bail!(
+            "--save-scene {}: the file name must end in .json (and not .raw.json)",
+            p.display()
         );
     }
     if args.method == MethodArg::Path && args.spp == 0 {
@@ -188,6 +202,10 @@ fn write_outputs(
             Some(r) => r.std_err.save(p)?,
             None => bail!("--std-err-out is only produced by --method path"),
         }
+    }
+    if let Some(p) = &args.save_scene {
+        lumivol_core::scene_file::save_scene_with_volumes(scene, p)?;
+        line["scene"] = json!(p.display().to_string());
     }
     if let Some(r) = path {
         // The tracer's own noise relative to its signal, over pixels with signal.

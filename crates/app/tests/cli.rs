@@ -91,6 +91,47 @@ fn render_every_method_to_png_and_exr_then_compare() {
     assert_eq!(stdout_json(&o)[0]["rel_rmse"], 0.0);
 }
 
+/// `render --save-scene` writes the demo as a scene file with its volumes beside it,
+/// and that file renders the same image; a name that is no scene file is refused.
+#[test]
+fn render_saves_the_scene_it_rendered() {
+    let d = temp("save-scene");
+    let scene = d.join("pair.json");
+    let (a, b) = (d.join("a.exr"), d.join("b.exr"));
+    let common = ["--method", "l1", "--size", "24x16", "--step-mm", "1"];
+    let mut args = vec!["render", "--demo", "pair", "--out", a.to_str().unwrap()];
+    args.extend_from_slice(&common);
+    args.extend_from_slice(&["--save-scene", scene.to_str().unwrap()]);
+    let o = lumivol(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(stdout_json(&o)[0]["scene"], scene.to_str().unwrap());
+    let text = std::fs::read_to_string(&scene).unwrap();
+    assert!(text.contains("\"step_mm\": 1.0"), "{text}");
+    assert!(d.join("pair-0-marschner-lobb.raw.json").exists(), "{text}");
+    let mut args = vec![
+        "render",
+        scene.to_str().unwrap(),
+        "--out",
+        b.to_str().unwrap(),
+    ];
+    args.extend_from_slice(&common);
+    let o = lumivol(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = lumivol(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert_eq!(stdout_json(&o)[0]["rel_rmse"], 0.0);
+
+    let o = lumivol(&[
+        "render",
+        "--demo",
+        "pair",
+        "--out",
+        a.to_str().unwrap(),
+        "--save-scene",
+        d.join("v.raw.json").to_str().unwrap(),
+    ]);
+    assert_user_error(&o, "--save-scene");
+}
+
 #[test]
 fn info_prints_the_documented_fields() {
     let d = temp("info");

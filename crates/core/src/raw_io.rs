@@ -5,20 +5,22 @@
 //!   "endianness": "little", "spacing_mm": [0.9, 0.9, 1.5], "header_bytes": 0 }
 //! ```
 //! `file` defaults to the sidecar's name without `.json`; `affine` (4×4 rows, index to
-//! world mm) may replace `spacing_mm`.
+//! world mm) may replace `spacing_mm`; `value_scale` and `value_offset` (default 1 and 0)
+//! give the physical value `stored × scale + offset`, as NIfTI's slope and intercept do.
+//! [`write_raw`] writes a volume in this form.
 
 use std::path::Path;
 
 use glam::{Mat4, Vec3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::decode::{SourceType, decode_voxels, volume_name};
 use crate::error::{Error, Result};
 use crate::progress::{Progress, read_file};
-use crate::volume::{VolumeData, check_affine, check_dims};
+use crate::volume::{VolumeData, Voxels, check_affine, check_dims};
 
 /// The sidecar's fields.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSidecar {
     /// The voxel file, relative to the sidecar.
@@ -38,6 +40,12 @@ pub struct RawSidecar {
     /// Bytes to skip at the start of the file.
     #[serde(default)]
     pub header_bytes: u64,
+    /// Physical value per stored unit (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value_scale: Option<f32>,
+    /// Physical value of a stored zero (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value_offset: Option<f32>,
 }
 
 /// A parsed sidecar: what to read and how.
@@ -50,6 +58,10 @@ pub struct RawLayout {
     pub dims: [u32; 3],
     pub world_from_index: Mat4,
     pub header_bytes: u64,
+    /// Physical value per stored unit.
+    pub value_scale: f32,
+    /// Physical value of a stored zero.
+    pub value_offset: f32,
 }
 
 impl RawLayout {
@@ -111,6 +123,22 @@ pub fn parse_raw_sidecar(sidecar: &Path, text: &str) -> Result<RawLayout> {
     };
     check_dims("", sc.dims).map_err(|e| e.in_file(sidecar, ""))?;
     let world_from_index = sidecar_affine(sidecar, &sc)?;
+    let value_scale = sc.value_scale.unwrap_or(1.0);
+    let value_offset = sc.value_offset.unwrap_or(0.0);
+    if !(value_scale.is_finite() && value_scale != 0.0) {
+        return Err(Error::format(
+            sidecar,
+            "value_scale",
+            format!("must be finite and non-zero, got {value_scale}"),
+        ));
+    }
+    if !value_offset.is_finite() {
+        return Err(Error::format(
+            sidecar,
+            "value_offset",
+            format!("must be finite, got {value_offset}"),
+        ));
+    }
     let file_name = sc.file.clone().unwrap_or_else(|| {
         let n = sidecar
             .file_name()
@@ -130,6 +158,8 @@ pub fn parse_raw_sidecar(sidecar: &Path, text: &str) -> Result<RawLayout> {
         dims: sc.dims,
         world_from_index,
         header_bytes: sc.header_bytes,
+        value_scale,
+        value_offset,
     })
 }
 
@@ -169,7 +199,58 @@ pub fn raw_volume(sidecar: &Path, layout: &RawLayout, bytes: &[u8]) -> Result<Vo
     )
     .map_err(|e| e.in_file(sidecar, ""))?;
     vol.source_type = layout.ty.name().to_string();
+    vol.value_scale = layout.value_scale;
+    vol.value_offset = layout.value_offset;
     Ok(vol)
+}
+
+/// Writes `volume` as `raw_path` (its voxels as stored, little-endian, x fastest) and the
+/// sidecar `raw_path` + `.json` (dims, type, affine, value scale and offset), each
+/// through a temporary file, so that a failed write leaves neither half written.
+/// [`load_raw_sidecar`] reads back the same voxels, placement and physical values.
+pub fn write_raw(volume: &VolumeData, raw_path: &Path) -> Result<()> {
+    let (ty, bytes) = stored_bytes(&volume.voxels);
+    let file = raw_path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| {
+            Error::invalid("raw path", format!("{} names no file", raw_path.display()))
+        })?;
+    let sidecar = RawSidecar {
+        file: Some(file.clone()),
+        dims: volume.dims,
+        ty: ty.into(),
+        endianness: Some("little".into()),
+        spacing_mm: None,
+        affine: Some(volume.world_from_index.transpose().to_cols_array_2d()),
+        header_bytes: 0,
+        value_scale: Some(volume.value_scale),
+        value_offset: Some(volume.value_offset),
+    };
+    let text = serde_json::to_string_pretty(&sidecar)
+        .map_err(|e| Error::format(raw_path, "sidecar", e.to_string()))?;
+    let sidecar_path = raw_path.with_file_name(format!("{file}.json"));
+    write_whole(raw_path, &bytes)?;
+    write_whole(&sidecar_path, text.as_bytes())
+}
+
+/// The voxels' type name and little-endian bytes.
+fn stored_bytes(voxels: &Voxels) -> (&'static str, Vec<u8>) {
+    match voxels {
+        Voxels::U8(v) => ("u8", v.clone()),
+        Voxels::U16(v) => ("u16", v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+        Voxels::I16(v) => ("i16", v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+        Voxels::F32(v) => ("f32", v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+    }
+}
+
+/// Writes `bytes` to a temporary name beside `path` and renames it into place.
+fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".partial");
+    let tmp = std::path::PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes).map_err(|e| Error::io(path, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
 fn sidecar_affine(sidecar: &Path, sc: &RawSidecar) -> Result<Mat4> {

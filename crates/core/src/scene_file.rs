@@ -224,19 +224,64 @@ fn load_spec(path: &Path, base: &Path, i: usize, spec: &VolumeSpec) -> Result<Sc
 /// Writes `scene` as a scene file at `path` (through a temporary file, so a failed write
 /// leaves no half file). Volume paths are written relative to the scene file's folder
 /// when they lie below it; transfer functions are written as points. Built-in volumes
-/// (no source file) cannot be saved: the error names them.
+/// (no source file) cannot be saved: the error names them ([`save_scene_with_volumes`]
+/// writes them out).
 pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
+    write_scene(scene, path, |i, v| {
+        Err(Error::invalid(
+            format!("volumes[{i}]"),
+            format!(
+                "{:?} is built in and has no file to refer to; only volumes loaded from files can be saved",
+                v.name
+            ),
+        ))
+    })
+}
+
+/// As [`save_scene`], but a built-in volume (a demo's, with no source file) is first
+/// written beside the scene file as `STEM-I-NAME.raw` and its sidecar
+/// ([`crate::raw_io::write_raw`]), so that the scene file holds every volume, e.g. to
+/// open a demo in another program.
+pub fn save_scene_with_volumes(scene: &Scene, path: &Path) -> Result<()> {
+    let base = path.parent().unwrap_or(Path::new("."));
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scene".into());
+    write_scene(scene, path, |i, v| {
+        let label: String = v
+            .name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let raw = base.join(format!("{stem}-{i}-{label}.raw"));
+        crate::raw_io::write_raw(&v.data, &raw)?;
+        Ok(raw)
+    })
+}
+
+/// Writes the scene file, asking `built_in` for the file of each volume without a
+/// source.
+fn write_scene(
+    scene: &Scene,
+    path: &Path,
+    built_in: impl Fn(usize, &SceneVolume) -> Result<PathBuf>,
+) -> Result<()> {
     let base = path.parent().unwrap_or(Path::new("."));
     let base_abs = std::fs::canonicalize(base).unwrap_or_else(|_| base.to_path_buf());
     let mut volumes = Vec::new();
     for (i, v) in scene.volumes.iter().enumerate() {
-        let src = v.source.as_ref().ok_or_else(|| {
-            Error::invalid(
-                format!("volumes[{i}]"),
-                format!("{:?} is built in and has no file to refer to; only volumes loaded from files can be saved", v.name),
-            )
-        })?;
-        let abs = std::fs::canonicalize(src).unwrap_or_else(|_| src.clone());
+        let src = match &v.source {
+            Some(src) => src.clone(),
+            None => built_in(i, v)?,
+        };
+        let abs = std::fs::canonicalize(&src).unwrap_or_else(|_| src.clone());
         let rel = abs
             .strip_prefix(&base_abs)
             .map(Path::to_path_buf)

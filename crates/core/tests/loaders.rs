@@ -259,4 +259,57 @@ fn raw_with_sidecar_and_its_errors() {
 
     assert!(err(&dir.join("nope.raw")).contains("sidecar"));
     assert!(err(&dir.join("x.vtk")).contains("unknown volume format"));
+
+    for (field, value) in [
+        ("value_scale", "0"),
+        ("value_scale", "1e999"),
+        ("value_offset", "-1e999"),
+    ] {
+        let name = format!("{field}.json");
+        std::fs::write(
+            dir.join(&name),
+            format!(r#"{{"file":"v.raw","dims":[2,3,4],"type":"u16","{field}":{value}}}"#),
+        )
+        .unwrap();
+        let e = err(&dir.join(&name));
+        assert!(e.contains(field), "{field} {value}: {e}");
+    }
+}
+
+/// A volume written by `write_raw` loads back with the same voxels, type, placement and
+/// physical values, for every storage type, and leaves no temporary file.
+#[test]
+fn written_raw_volumes_load_back_unchanged() {
+    use lumivol_core::raw_io::write_raw;
+    use lumivol_core::volume::VolumeData;
+    let dir = temp_dir("raw-write");
+    let affine = Mat4::from_translation(Vec3::new(-3.0, 7.5, 2.0))
+        * Mat4::from_rotation_z(0.4)
+        * Mat4::from_scale(Vec3::new(-1.25, 0.5, 2.0));
+    let n = 2 * 3 * 4;
+    let stores = [
+        Voxels::U8((0..n).map(|i| (i * 10) as u8).collect()),
+        Voxels::U16((0..n).map(|i| (i * 2000) as u16).collect()),
+        Voxels::I16((0..n).map(|i| (i as i16 - 12) * 900).collect()),
+        Voxels::F32((0..n).map(|i| (i as f32 - 5.5) * 0.37).collect()),
+    ];
+    for (k, voxels) in stores.into_iter().enumerate() {
+        let mut v = VolumeData::new("v", [2, 3, 4], voxels, affine).unwrap();
+        v.value_scale = 0.5 + k as f32;
+        v.value_offset = -1024.0 * k as f32;
+        let raw = dir.join(format!("v{k}.raw"));
+        write_raw(&v, &raw).unwrap();
+        let back = load_volume(&raw).unwrap();
+        assert_eq!(back.dims, v.dims);
+        assert_eq!(back.voxels, v.voxels, "store {k}");
+        assert_eq!(back.world_from_index, v.world_from_index, "store {k}");
+        assert_eq!(back.voxel(1, 2, 3), v.voxel(1, 2, 3), "store {k}");
+        assert_eq!(back.value_range(), v.value_range(), "store {k}");
+    }
+    let left: Vec<_> = std::fs::read_dir(&*dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
 }

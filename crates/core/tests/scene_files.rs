@@ -195,3 +195,38 @@ fn save_then_load_round_trips() {
     assert!(e.contains("built in"), "{e}");
     assert!(!dir.join("demo.json").exists());
 }
+
+/// A demo saved with its volumes written out renders exactly as the demo does, for
+/// every method: the files keep its voxels, placement, windows, TFs, camera and light.
+#[test]
+fn a_demo_saved_with_its_volumes_renders_the_same() {
+    use lumivol_core::march::{Method, render};
+    use lumivol_core::prepared::PreparedScene;
+    use lumivol_core::scene_file::save_scene_with_volumes;
+    let dir = temp_dir("demo-export");
+    let mut demo = lumivol_core::demo::demo_scene("pair").unwrap();
+    demo.settings.step_mm = 1.0;
+    demo.settings.shadow_step_mm = 2.0;
+    let out = dir.join("pair.json");
+    save_scene_with_volumes(&demo, &out).unwrap();
+    let raws: Vec<String> = std::fs::read_dir(&*dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".raw"))
+        .collect();
+    assert_eq!(raws.len(), 2, "{raws:?}");
+    let back = load_scene(&out).unwrap();
+    for (a, b) in demo.volumes.iter().zip(&back.volumes) {
+        assert_eq!(a.data.voxels, b.data.voxels);
+        assert_eq!(a.data.world_from_index, b.data.world_from_index);
+        assert_eq!((a.window, &a.name), (b.window, &b.name));
+    }
+    let (p, q) = (PreparedScene::new(&demo), PreparedScene::new(&back));
+    for &method in Method::ALL {
+        let (a, b) = (
+            render(&p, method, 24, 16, &|_| {}),
+            render(&q, method, 24, 16, &|_| {}),
+        );
+        assert_eq!(a.pixels, b.pixels, "{}", method.name());
+    }
+}

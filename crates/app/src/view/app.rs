@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 use eframe::egui::{self, Color32};
 use eframe::egui_wgpu;
 use glam::Vec3;
-use lumivol_core::scene_file::{is_scene_file, load_scene, save_scene};
+use lumivol_core::scene_file::{is_scene_file, load_scene, save_scene, save_scene_with_volumes};
 use lumivol_render::{FrameTimer, RenderTarget, Renderer};
 
 use super::clip_panel::draw_outlines;
@@ -164,7 +164,7 @@ impl ViewerApp {
             && let Some(p) = rfd::FileDialog::new()
                 .add_filter("Scene", &["json"])
                 .save_file()
-            && let Err(e) = save_scene(&self.state.scene, &p)
+            && let Err(e) = save_scene_with_volumes(&self.state.scene, &p)
         {
             self.state.error = Some(e.to_string());
         }
