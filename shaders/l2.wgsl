@@ -6,7 +6,7 @@
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     let tau = shadow_depth(x, scene.light_dir, sigma, ms_tau_stop());
     let around = surroundings(x);
-    return LightSample(transmittance(tau), tau, around.openness, around.albedo);
+    return LightSample(transmittance(tau), tau, around.openness, around.open_dir, around.albedo);
 }
 
 // (gain G, attenuation kappa) of one colour channel; `series` is the surroundings'

@@ -2,7 +2,7 @@
 #import common
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
-    return LightSample(1.0, 0.0, 1.0, vec3f(0.0));
+    return LightSample(1.0, 0.0, 1.0, vec3f(0.0), vec3f(0.0));
 }
 
 #per_volume

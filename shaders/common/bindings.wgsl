@@ -166,6 +166,7 @@ struct LightSample {
     transmittance: f32,
     optical_depth: f32,
     occlusion: f32,
+    open_dir: vec3f,
     surround_albedo: vec3f,
 }
 

@@ -35,23 +35,25 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
 
 fn shadowed_light(x: vec3f, sigma: f32, tau_stop: f32) -> LightSample {
     let tau = shadow_depth(x, scene.light_dir, sigma, tau_stop);
-    return LightSample(transmittance(tau), tau, ambient_occlusion(x), vec3f(0.0));
+    let around = ambient_occlusion(x);
+    return LightSample(transmittance(tau), tau, around.openness, around.open_dir, vec3f(0.0));
 }
 
 fn transmittance(tau: f32) -> f32 {
     return select(exp(-tau), 0.0, tau >= TAU_OPAQUE);
 }
 
-fn ambient_occlusion(x: vec3f) -> f32 {
+fn ambient_occlusion(x: vec3f) -> Surroundings {
     if all(scene.ambient == vec3f(0.0)) {
-        return 1.0;
+        return Surroundings(1.0, vec3f(0.0), vec3f(0.0));
     }
-    return surroundings(x).openness;
+    return surroundings(x);
 }
 
 // Twin: lumivol_core::shadow::Surroundings.
 struct Surroundings {
     openness: f32,
+    open_dir: vec3f,
     albedo: vec3f,
 }
 
@@ -59,6 +61,7 @@ struct Surroundings {
 // all false anyway, while the loop ends once every lane's ray is opaque.
 fn surroundings(x: vec3f) -> Surroundings {
     var open = 0.0;
+    var open_dir = vec3f(0.0);
     var met = 0.0;
     var albedo = vec3f(0.0);
     for (var i = 0u; i < AO_DIRECTION_COUNT; i++) {
@@ -84,7 +87,10 @@ fn surroundings(x: vec3f) -> Surroundings {
             }
             s += len;
         }
-        open += transmittance(tau);
+        let t = transmittance(tau);
+        open += t;
+        open_dir += t * d;
     }
-    return Surroundings(open / f32(AO_DIRECTION_COUNT), select(vec3f(0.0), albedo / met, met > 0.0));
+    let n = f32(AO_DIRECTION_COUNT);
+    return Surroundings(open / n, open_dir / n, select(vec3f(0.0), albedo / met, met > 0.0));
 }

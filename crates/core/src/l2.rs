@@ -113,6 +113,7 @@ pub fn light_sample(scene: &PreparedScene, x: Vec3, sigma: f32) -> LightSample {
         transmittance: transmittance(tau),
         optical_depth: tau,
         occlusion: around.openness,
+        open_dir: around.open_dir,
         surround_albedo: around.albedo,
     }
 }

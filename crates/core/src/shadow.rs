@@ -94,10 +94,12 @@ pub fn shadow_depth(
 #[inline]
 pub fn shadowed_light(scene: &PreparedScene, x: Vec3, sigma: f32, tau_stop: f32) -> LightSample {
     let tau = shadow_depth(scene, x, scene.light_dir, sigma, tau_stop);
+    let around = ambient_occlusion(scene, x);
     LightSample {
         transmittance: transmittance(tau),
         optical_depth: tau,
-        occlusion: ambient_occlusion(scene, x),
+        occlusion: around.openness,
+        open_dir: around.open_dir,
         surround_albedo: Vec3::ZERO,
     }
 }
@@ -108,13 +110,13 @@ pub fn transmittance(tau: f32) -> f32 {
     if tau >= TAU_OPAQUE { 0.0 } else { (-tau).exp() }
 }
 
-/// The fraction of the uniform environment that reaches world point `x` (0..1), as
-/// [`surroundings`] estimates it; 1 when the ambient is off, which then costs nothing.
-pub fn ambient_occlusion(scene: &PreparedScene, x: Vec3) -> f32 {
+/// How the uniform environment reaches world point `x`, as [`surroundings`] estimates
+/// it; fully open when the ambient is off, which then costs nothing.
+pub fn ambient_occlusion(scene: &PreparedScene, x: Vec3) -> Surroundings {
     if scene.ambient == Vec3::ZERO {
-        return 1.0;
+        return Surroundings::OPEN;
     }
-    surroundings(scene, x).openness
+    surroundings(scene, x)
 }
 
 /// What light scattered at a world point meets around it (see [`surroundings`]).
@@ -125,16 +127,29 @@ pub struct Surroundings {
     /// openness` is the chance that light scattered isotropically there meets matter
     /// again within 63 mm.
     pub openness: f32,
+    /// The transmittance's first moment over the directions, `Σ T_k d_k / 6`, so that
+    /// the transmittance towards unit `ω` is about `openness + 3·open_dir·ω` (exact for
+    /// a linear function of `ω`): it points to where the surroundings are open.
+    pub open_dir: Vec3,
     /// The albedo of the matter that light meets first, averaged over the directions and
     /// segments with the chance of meeting it there; 0 where it meets none.
     pub albedo: Vec3,
+}
+
+impl Surroundings {
+    /// Nothing around: every direction open.
+    pub const OPEN: Surroundings = Surroundings {
+        openness: 1.0,
+        open_dir: Vec3::ZERO,
+        albedo: Vec3::ZERO,
+    };
 }
 
 /// Marches [`AO_DIRECTIONS`] from world point `x` with midpoint samples of the summed
 /// extinction and albedo over [`AO_SEGMENTS`], each ray stopping once its optical depth
 /// passes [`TAU_OPAQUE`].
 pub fn surroundings(scene: &PreparedScene, x: Vec3) -> Surroundings {
-    let (mut open, mut met, mut albedo) = (0.0, 0.0, Vec3::ZERO);
+    let (mut open, mut open_dir, mut met, mut albedo) = (0.0, Vec3::ZERO, 0.0, Vec3::ZERO);
     for d in AO_DIRECTIONS {
         let d = Vec3::from(d);
         // `through`: the transmittance before the segment, kept as a product so each
@@ -156,10 +171,14 @@ pub fn surroundings(scene: &PreparedScene, x: Vec3) -> Surroundings {
             }
             s += len;
         }
-        open += transmittance(tau);
+        let t = transmittance(tau);
+        open += t;
+        open_dir += t * d;
     }
+    let n = AO_DIRECTIONS.len() as f32;
     Surroundings {
-        openness: open / AO_DIRECTIONS.len() as f32,
+        openness: open / n,
+        open_dir: open_dir / n,
         albedo: if met > 0.0 { albedo / met } else { Vec3::ZERO },
     }
 }
