@@ -12,9 +12,10 @@ check, never part of lumivol or its CI. Install (outside the repo):
 
 How lumivol's scene maps onto VTK:
 - volumes: .raw (+ .raw.json sidecar) or .nii/.nii.gz (nibabel); physical values
-  (stored × value_scale + value_offset) go to VTK as float32 on the index grid, and the
-  volume's index-to-world affine becomes the vtkVolume's user matrix, so rotations and
-  flipped axes are kept.
+  (stored × value_scale + value_offset) go to VTK as float32 with the voxel size (the
+  affine's column lengths) as spacing, and the rest of the index-to-world affine
+  becomes the vtkVolume's user matrix, so rotations and flipped axes are kept and the
+  step and the opacity unit distance are in world mm.
 - transfer function: each control point at value lo + s·(hi − lo) of the window, its
   colour as the colour, its opacity (per reference length, raised to density_scale) as
   the scalar opacity with ScalarOpacityUnitDistance = reference_length_mm. Both sides
@@ -133,10 +134,15 @@ def make_volume(vol, base, planes):
     below = lo - (hi - lo)  # a value the TF maps to s = 0 … clamped: zero opacity
     keep = kept_weight(arr, aff, vol, planes)
     arr = np.float32(below) + keep * (arr - np.float32(below))
+    # VTK takes the sample distance and the opacity unit distance in the image's own
+    # units, before the user matrix: give the image the voxel size (the affine's column
+    # lengths) and the user matrix only the rest, so that both are in world mm.
+    spacing = np.linalg.norm(aff[:3, :3], axis=0)
     img = vtkImageData()
     img.SetDimensions(*arr.shape)
-    img.SetSpacing(1.0, 1.0, 1.0)
+    img.SetSpacing(*(float(x) for x in spacing))
     img.SetOrigin(0.0, 0.0, 0.0)
+    placement = aff @ np.diag(list(1.0 / spacing) + [1.0])
     scalars = numpy_support.numpy_to_vtk(arr.ravel(order="F"), deep=True)
     scalars.SetName("scalars")
     img.GetPointData().SetScalars(scalars)
@@ -144,13 +150,18 @@ def make_volume(vol, base, planes):
     ctf, otf = vtkColorTransferFunction(), vtkPiecewiseFunction()
     density = vol.get("density_scale", 1.0)
     points = tf["points"]
-    if points[0]["s"] > 0.0 and (keep < 1.0).any():
-        otf.AddPoint(below, 0.0)  # the removed voxels stay clear
+
+    def opacity(pt):
+        return 1.0 - (1.0 - min(pt["opacity"], 0.9999)) ** density
+    if (keep < 1.0).any():
+        # The removed voxels stay clear, and values just under the window keep the first
+        # point's opacity, as lumivol's TF holds it below its first point.
+        otf.AddPoint(below, 0.0)
+        otf.AddPoint(lo - 1e-3 * (hi - lo), opacity(points[0]))
     for pt in points:
         v = lo + pt["s"] * (hi - lo)
         ctf.AddRGBPoint(v, *pt["color"])
-        alpha = min(pt["opacity"], 0.9999)
-        otf.AddPoint(v, 1.0 - (1.0 - alpha) ** density)
+        otf.AddPoint(v, opacity(pt))
     prop = vtkVolumeProperty()
     prop.SetColor(ctf)
     prop.SetScalarOpacity(otf)
@@ -165,7 +176,7 @@ def make_volume(vol, base, planes):
     m = vtkMatrix4x4()
     for r in range(4):
         for c in range(4):
-            m.SetElement(r, c, float(aff[r, c]))
+            m.SetElement(r, c, float(placement[r, c]))
     v = vtkVolume()
     v.SetProperty(prop)
     v.SetUserMatrix(m)

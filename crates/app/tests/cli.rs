@@ -120,6 +120,22 @@ fn render_saves_the_scene_it_rendered() {
     let o = lumivol(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
     assert_eq!(stdout_json(&o)[0]["rel_rmse"], 0.0);
 
+    // A bare file name: the scene names its volumes relative to its own folder.
+    let o = Command::new(env!("CARGO_BIN_EXE_lumivol"))
+        .current_dir(&*d)
+        .args([
+            "render", "--demo", "pair", "--size", "8x6", "--out", "c.png",
+        ])
+        .args(["--save-scene", "bare.json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(d.join("bare.json")).unwrap();
+    assert!(
+        text.contains("\"path\": \"bare-0-marschner-lobb.raw\""),
+        "{text}"
+    );
+
     let o = lumivol(&[
         "render",
         "--demo",

@@ -205,9 +205,11 @@ pub fn raw_volume(sidecar: &Path, layout: &RawLayout, bytes: &[u8]) -> Result<Vo
 }
 
 /// Writes `volume` as `raw_path` (its voxels as stored, little-endian, x fastest) and the
-/// sidecar `raw_path` + `.json` (dims, type, affine, value scale and offset), each
-/// through a temporary file, so that a failed write leaves neither half written.
-/// [`load_raw_sidecar`] reads back the same voxels, placement and physical values.
+/// sidecar `raw_path` + `.json` (dims, type, affine, value scale and offset). Both are
+/// written to temporary files first and renamed into place only once both are whole,
+/// so a failed write leaves no half-written file and no raw beside a stale sidecar.
+/// [`load_raw_sidecar`] reads back the same voxels, placement and physical values (the
+/// storage type, not a wider type the volume was first read from).
 pub fn write_raw(volume: &VolumeData, raw_path: &Path) -> Result<()> {
     let (ty, bytes) = stored_bytes(&volume.voxels);
     let file = raw_path
@@ -230,8 +232,16 @@ pub fn write_raw(volume: &VolumeData, raw_path: &Path) -> Result<()> {
     let text = serde_json::to_string_pretty(&sidecar)
         .map_err(|e| Error::format(raw_path, "sidecar", e.to_string()))?;
     let sidecar_path = raw_path.with_file_name(format!("{file}.json"));
-    write_whole(raw_path, &bytes)?;
-    write_whole(&sidecar_path, text.as_bytes())
+    let raw_tmp = write_partial(raw_path, &bytes)?;
+    let sidecar_tmp = match write_partial(&sidecar_path, text.as_bytes()) {
+        Ok(t) => t,
+        Err(e) => {
+            let _ = std::fs::remove_file(&raw_tmp);
+            return Err(e);
+        }
+    };
+    std::fs::rename(&raw_tmp, raw_path).map_err(|e| Error::io(raw_path, e))?;
+    std::fs::rename(&sidecar_tmp, &sidecar_path).map_err(|e| Error::io(&sidecar_path, e))
 }
 
 /// The voxels' type name and little-endian bytes.
@@ -244,13 +254,17 @@ fn stored_bytes(voxels: &Voxels) -> (&'static str, Vec<u8>) {
     }
 }
 
-/// Writes `bytes` to a temporary name beside `path` and renames it into place.
-fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+/// Writes `bytes` to `path` + `.partial` and returns that name; a failed write removes
+/// what it left.
+fn write_partial(path: &Path, bytes: &[u8]) -> Result<std::path::PathBuf> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".partial");
     let tmp = std::path::PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(path, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    if let Err(e) = std::fs::write(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, e));
+    }
+    Ok(tmp)
 }
 
 fn sidecar_affine(sidecar: &Path, sc: &RawSidecar) -> Result<Mat4> {

@@ -243,7 +243,7 @@ pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
 /// ([`crate::raw_io::write_raw`]), so that the scene file holds every volume, e.g. to
 /// open a demo in another program.
 pub fn save_scene_with_volumes(scene: &Scene, path: &Path) -> Result<()> {
-    let base = path.parent().unwrap_or(Path::new("."));
+    let base = folder_of(path);
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -266,6 +266,14 @@ pub fn save_scene_with_volumes(scene: &Scene, path: &Path) -> Result<()> {
     })
 }
 
+/// The folder a file lies in: `.` for a bare file name, whose parent is empty.
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
 /// Writes the scene file, asking `built_in` for the file of each volume without a
 /// source.
 fn write_scene(
@@ -273,7 +281,7 @@ fn write_scene(
     path: &Path,
     built_in: impl Fn(usize, &SceneVolume) -> Result<PathBuf>,
 ) -> Result<()> {
-    let base = path.parent().unwrap_or(Path::new("."));
+    let base = folder_of(path);
     let base_abs = std::fs::canonicalize(base).unwrap_or_else(|_| base.to_path_buf());
     let mut volumes = Vec::new();
     for (i, v) in scene.volumes.iter().enumerate() {

@@ -1,7 +1,8 @@
 //! The interactive ambient against the path tracer's environment: fitting media
 //! (`lumivol_core::media`, none a study scene) lit by the environment alone, L1 against
 //! single scattering. Forward-scattering matter sends the eye the environment behind it
-//! (`source::seen_occlusion`); the plain mean over directions made it 1.4–2.5× too bright.
+//! (`source::seen_occlusion`); the plain mean over directions made it up to 2.6× too
+//! bright. Surfaces keep the plain mean, and stay darker than the truth.
 
 use lumivol_core::compare::noise_free_rel_rmse;
 use lumivol_core::march::{Method, render};
@@ -47,4 +48,28 @@ fn l1_ambient_matches_single_scattering_of_the_environment() {
             shape.name()
         );
     }
+}
+
+#[test]
+fn surface_ambient_keeps_the_plain_mean() {
+    // The opaque blob with β = 0 (surfaces): the surface share's plain mean gives 0.73
+    // of the truth's radiance (32.3 % relRMSE; 32×32, 96 spp), the open hemisphere's
+    // `O + 2b·n` gave 1.53 at 40×40, 256 spp (docs/method.md). The bounds
+    // say what docs/method.md claims: darker than the truth, not by half.
+    let mut scene = ms_medium(MsShape::Blob, 0.8, 0.0, 0.0);
+    scene.light.irradiance = [0.0; 3];
+    scene.light.ambient = [1.0; 3];
+    let prepared = PreparedScene::new(&scene);
+    let (w, h) = (32, 32);
+    let ps = PathSettings {
+        spp: 96,
+        max_depth: 1,
+    };
+    let truth = render_path(&prepared, ps, w, h, &|_| {});
+    let img = render(&prepared, Method::L1, w, h, &|_| {});
+    let err = noise_free_rel_rmse(&img, &truth.mean, &truth.std_err, true).unwrap();
+    let sum = |im: &lumivol_core::Image| im.pixels.iter().map(|p| p[0] as f64).sum::<f64>();
+    let ratio = sum(&img) / sum(&truth.mean);
+    println!("blob: L1 {:.1} %, brightness {ratio:.3}", 100.0 * err);
+    assert!((0.6..0.85).contains(&ratio), "brightness {ratio}");
 }

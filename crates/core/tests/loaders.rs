@@ -260,19 +260,26 @@ fn raw_with_sidecar_and_its_errors() {
     assert!(err(&dir.join("nope.raw")).contains("sidecar"));
     assert!(err(&dir.join("x.vtk")).contains("unknown volume format"));
 
-    for (field, value) in [
+    // 1e39 parses (as f64) but is infinite as f32.
+    for (k, (field, value)) in [
         ("value_scale", "0"),
-        ("value_scale", "1e999"),
-        ("value_offset", "-1e999"),
-    ] {
-        let name = format!("{field}.json");
+        ("value_scale", "1e39"),
+        ("value_offset", "-1e39"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let name = format!("bad-{k}.json");
         std::fs::write(
             dir.join(&name),
             format!(r#"{{"file":"v.raw","dims":[2,3,4],"type":"u16","{field}":{value}}}"#),
         )
         .unwrap();
         let e = err(&dir.join(&name));
-        assert!(e.contains(field), "{field} {value}: {e}");
+        assert!(
+            e.contains(field) && e.contains("finite"),
+            "{field} {value}: {e}"
+        );
     }
 }
 

@@ -164,9 +164,18 @@ impl ViewerApp {
             && let Some(p) = rfd::FileDialog::new()
                 .add_filter("Scene", &["json"])
                 .save_file()
-            && let Err(e) = save_scene_with_volumes(&self.state.scene, &p)
         {
-            self.state.error = Some(e.to_string());
+            // A name the loaders would take for a raw sidecar could not be opened again.
+            let saved = match is_scene_file(&p) {
+                true => save_scene_with_volumes(&self.state.scene, &p).map_err(|e| e.to_string()),
+                false => Err(format!(
+                    "{}: a scene file's name ends in .json (and not .raw.json)",
+                    p.display()
+                )),
+            };
+            if let Err(e) = saved {
+                self.state.error = Some(e);
+            }
         }
         if act.screenshot
             && let Some(p) = rfd::FileDialog::new()
