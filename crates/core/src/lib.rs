@@ -61,6 +61,8 @@ pub mod traversal;
 #[cfg(feature = "io")]
 pub mod truths;
 pub mod volume;
+#[cfg(feature = "io")]
+pub mod whole_file;
 
 pub use camera::Camera;
 pub use error::{Error, Result};

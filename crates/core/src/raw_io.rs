@@ -18,12 +18,14 @@ use crate::decode::{SourceType, decode_voxels, volume_name};
 use crate::error::{Error, Result};
 use crate::progress::{Progress, read_file};
 use crate::volume::{VolumeData, Voxels, check_affine, check_dims};
+use crate::whole_file::write_partial;
 
 /// The sidecar's fields.
 #[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSidecar {
     /// The voxel file, relative to the sidecar.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub file: Option<String>,
     /// Voxels along x, y, z (x fastest in the file).
     pub dims: [u32; 3],
@@ -31,11 +33,13 @@ pub struct RawSidecar {
     #[serde(rename = "type")]
     pub ty: String,
     /// "little" (default) or "big".
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub endianness: Option<String>,
     /// Voxel size in mm (default 1 mm); ignored when `affine` is given.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub spacing_mm: Option<[f32; 3]>,
     /// World-from-index affine, 4 rows of 4.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub affine: Option<[[f32; 4]; 4]>,
     /// Bytes to skip at the start of the file.
     #[serde(default)]
@@ -252,19 +256,6 @@ fn stored_bytes(voxels: &Voxels) -> (&'static str, Vec<u8>) {
         Voxels::I16(v) => ("i16", v.iter().flat_map(|x| x.to_le_bytes()).collect()),
         Voxels::F32(v) => ("f32", v.iter().flat_map(|x| x.to_le_bytes()).collect()),
     }
-}
-
-/// Writes `bytes` to `path` + `.partial` and returns that name; a failed write removes
-/// what it left.
-fn write_partial(path: &Path, bytes: &[u8]) -> Result<std::path::PathBuf> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".partial");
-    let tmp = std::path::PathBuf::from(tmp);
-    if let Err(e) = std::fs::write(&tmp, bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    Ok(tmp)
 }
 
 fn sidecar_affine(sidecar: &Path, sc: &RawSidecar) -> Result<Mat4> {

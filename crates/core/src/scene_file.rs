@@ -316,7 +316,5 @@ fn write_scene(
     };
     let text = serde_json::to_string_pretty(&file)
         .map_err(|e| Error::format(path, "scene", e.to_string()))?;
-    let tmp = path.with_extension("json.partial");
-    std::fs::write(&tmp, text).map_err(|e| Error::io(path, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    crate::whole_file::write_whole(path, text.as_bytes())
 }

@@ -55,13 +55,9 @@ impl Recent {
             return Ok(());
         };
         let text = serde_json::to_string_pretty(&self.files).map_err(|e| e.to_string())?;
-        let write = || -> std::io::Result<()> {
-            std::fs::create_dir_all(store.parent().unwrap_or(Path::new(".")))?;
-            let tmp = store.with_extension("json.partial");
-            std::fs::write(&tmp, text)?;
-            std::fs::rename(&tmp, store)
-        };
-        write().map_err(|e| format!("{}: {e}", store.display()))
+        std::fs::create_dir_all(store.parent().unwrap_or(Path::new(".")))
+            .map_err(|e| format!("{}: {e}", store.display()))?;
+        lumivol_core::whole_file::write_whole(store, text.as_bytes()).map_err(|e| e.to_string())
     }
 }
 
