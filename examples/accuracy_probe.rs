@@ -8,12 +8,15 @@
 //!
 //!     cargo run --release -p lumivol-core --example accuracy_probe -- \
 //!         [--size 96x72] [--spp 512] [--ambient A] [--cache target/study/cache] \
-//!         [--scenes synthetic,mni,ct] [--only mni-T1,…] [--methods l1,l2] [--refine N]
+//!         [--scenes synthetic,mni,ct] [--only mni-T1,…] [--methods l1,l2] [--refine N] \
+//!         [--dump DIR]
 //!
 //! Without `--ambient` the scenes keep their own ambient (as `study` without it).
 //! `--refine N` (N ≥ 2) adds a row per method for the average of N frames with new jitter
 //! (`march::refine`, the viewer's "Refine when still"), named `METHOD xN`, its time that
 //! of all N frames: how much of a method's error is the jitter's noise.
+//! `--dump DIR` writes `DIR/SCENE-ROW.png` for each row: the method's frame beside its
+//! truth, over the error map (max channel |difference| ×4), each ×4 in size.
 
 use std::path::PathBuf;
 
@@ -33,6 +36,7 @@ struct Args {
     only: Option<Vec<String>>,
     methods: Vec<Method>,
     refine: u32,
+    dump: Option<PathBuf>,
 }
 
 fn list(v: String) -> Vec<String> {
@@ -49,6 +53,7 @@ fn parse() -> Result<Args, String> {
         only: None,
         methods: Method::ALL.to_vec(),
         refine: 1,
+        dump: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -77,6 +82,7 @@ fn parse() -> Result<Args, String> {
                     .map(|n| Method::from_name(n).ok_or(format!("--methods: unknown {n:?}")))
                     .collect::<Result<_, _>>()?
             }
+            "--dump" => a.dump = Some(PathBuf::from(value)),
             "--refine" => a.refine = value.parse().map_err(|_| "--refine: not a count")?,
             other => return Err(format!("unknown argument {other:?}")),
         }
@@ -143,6 +149,19 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 Truth::Single => ("single", &single),
                 Truth::Multiple => ("multiple", &multiple),
             };
+            if let Some(dir) = &a.dump {
+                let panel = Image::vstack(&[
+                    &Image::hstack(&[&img, &t.mean]),
+                    &Image::hstack(&[
+                        &img.error_map(&t.mean, 4.0),
+                        &Image::new(img.width, img.height),
+                    ]),
+                ]);
+                std::fs::create_dir_all(dir)?;
+                let file = format!("{name}-{}.png", row.replace(' ', ""));
+                panel.upscale(4).save(&dir.join(file))?;
+                worst_pixels(&name, &row, &img, t);
+            }
             let c = compare(&img, &t.mean, true)?;
             let free = noise_free_rel_rmse(&img, &t.mean, &t.std_err, true)?;
             println!(
@@ -156,6 +175,30 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     Ok(())
+}
+
+/// Prints (stderr) the three pixels with the largest squared error and their share of
+/// the total, with the method's and the truth's luminance-free rgb sums and the truth's
+/// standard error there.
+fn worst_pixels(name: &str, row: &str, img: &Image, truth: &lumivol_core::path::PathImage) {
+    let sum = |p: &[f32; 4]| p[0] + p[1] + p[2];
+    let mut errs: Vec<(f32, usize)> = (img.pixels.iter().zip(&truth.mean.pixels))
+        .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f32>())
+        .enumerate()
+        .map(|(i, e)| (e, i))
+        .collect();
+    let total: f32 = errs.iter().map(|e| e.0).sum();
+    errs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for &(e, i) in errs.iter().take(3) {
+        let (x, y) = (i as u32 % img.width, i as u32 / img.width);
+        eprintln!(
+            "{name} {row}: pixel ({x},{y}) {:.1} % of the squared error: {:.4} vs {:.4} ± {:.4}",
+            100.0 * e / total.max(1e-30),
+            sum(&img.pixels[i]),
+            sum(&truth.mean.pixels[i]),
+            sum(&truth.std_err.pixels[i]),
+        );
+    }
 }
 
 /// The method's summed radiance over the truth's (rgb, every pixel): above 1 too bright.

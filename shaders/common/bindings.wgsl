@@ -81,7 +81,10 @@ struct Volume {
 @group(0) @binding(1) var<uniform> volumes: array<Volume, MAX_VOLUMES>;
 // Per volume LUT_SIZE entries of (albedo rgb, extinction per mm before density).
 @group(0) @binding(2) var<storage, read> lut_albedo_sigma: array<vec4f>;
-@group(0) @binding(3) var<storage, read> lut_scatter: array<f32>;
+// Per volume LUT_SIZE entries of (running integral C of the extinction before density,
+// its extinction, the next entry's extinction, scatter fraction β): one load gives a
+// shadow step's integral at one end (lumivol_core::transfer::Lut::sigma_integral).
+@group(0) @binding(3) var<storage, read> lut_sigma: array<vec4f>;
 @group(0) @binding(4) var<storage, read> majorants: array<f32>;
 @group(0) @binding(5) var volume_sampler: sampler;
 @group(0) @binding(6) var vol0: texture_3d<f32>;

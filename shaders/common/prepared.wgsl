@@ -15,3 +15,8 @@ fn to_index_SLOT(x: vec3f) -> vec3f {
 fn sample_s_SLOT(p: vec3f) -> f32 {
     return clamp(fetch_SLOT(p) * volumes[SLOT].tex_scale + volumes[SLOT].tex_offset, 0.0, 1.0);
 }
+
+// The windowed value before the window's clamp. Twin: PreparedVolume::sample_s_unclamped.
+fn sample_s_unclamped_SLOT(p: vec3f) -> f32 {
+    return fetch_SLOT(p) * volumes[SLOT].tex_scale + volumes[SLOT].tex_offset;
+}

@@ -142,6 +142,43 @@ fn volume_extinction_SLOT(x: vec3f) -> f32 {
     return classify_SLOT(sample_s_SLOT(p)).sigma;
 }
 
+// (the unclamped windowed value, 1) where the volume may hold matter at x; (0, 0) in an
+// empty brick; (0, -1) outside its box or clipped away. Twin: traversal::VolumeValue.
+fn volume_value_SLOT(x: vec3f) -> vec2f {
+    let p = to_index_SLOT(x);
+    if !inside_SLOT(p) || !keeps_SLOT(x) {
+        return vec2f(0.0, -1.0);
+    }
+    if majorant_lookup_SLOT(p) == 0.0 {
+        return vec2f(0.0);
+    }
+    return vec2f(sample_s_unclamped_SLOT(p), 1.0);
+}
+
+// This volume's optical depth along the step s = (s0, s1) of the ray, its ends' values
+// a and b as volume_value_SLOT gives them, span its kept interval along the ray.
+fn step_depth_SLOT(origin: vec3f, dir: vec3f, span: vec2f, s: vec2f, a_in: vec2f, b_in: vec2f) -> f32 {
+    let lo = max(s.x, span.x);
+    let hi = min(s.y, span.y);
+    if hi <= lo {
+        return 0.0;
+    }
+    var a = a_in;
+    var b = b_in;
+    if lo > s.x || (lo == span.x && a.y < 0.0) {
+        a = vec2f(sample_s_unclamped_SLOT(to_index_SLOT(origin + lo * dir)), 1.0);
+    }
+    if hi < s.y || (hi == span.y && b.y < 0.0) {
+        b = vec2f(sample_s_unclamped_SLOT(to_index_SLOT(origin + hi * dir)), 1.0);
+    }
+    if a.y > 0.0 && b.y > 0.0 {
+        return (hi - lo) * mean_sigma_SLOT(a.x, b.x);
+    }
+    let one_a = select(0.0, sigma_at_SLOT(a.x), a.y > 0.0);
+    let one_b = select(0.0, sigma_at_SLOT(b.x), b.y > 0.0);
+    return (hi - lo) * 0.5 * (one_a + one_b);
+}
+
 // (extinction × albedo, extinction), per mm.
 fn volume_scattering_SLOT(x: vec3f) -> vec4f {
     let p = to_index_SLOT(x);

@@ -141,4 +141,11 @@ impl PreparedVolume<'_> {
             self.window_inv_width,
         )
     }
+
+    /// The windowed value at index coordinates `p` before the window's clamp to
+    /// `[0,1]`, so that a step's values can be taken as linear between its ends.
+    #[inline]
+    pub fn sample_s_unclamped(&self, p: Vec3) -> f32 {
+        (sample_trilinear(self.data, p) - self.window_lo) * self.window_inv_width
+    }
 }

@@ -2,15 +2,16 @@
 //! with shadows. Twin of `shaders/common/shadow.wgsl`.
 //!
 //! Both march through the summed extinction of all volumes (world mm, per-mm
-//! extinction) with midpoint steps, jump over empty bricks, and stop once the optical
-//! depth passes the caller's limit.
+//! extinction), jump over empty bricks, and stop once the optical depth passes the
+//! caller's limit. The shadow ray pre-integrates each step between the values at its
+//! ends; the environment's rays take midpoint samples of segments fixed in mm.
 
 use glam::Vec3;
 
 use crate::camera::Ray;
 use crate::prepared::PreparedScene;
 use crate::source::LightSample;
-use crate::traversal::{empty_skip, extinction_at, last_exit, scattering_at};
+use crate::traversal::{VolumeValue, empty_skip, ray_box, scattering_at, step_depth, volume_value};
 
 /// Optical depth of the first shadow sub-step in matter of the starting point's
 /// extinction: the ray starts with steps of `SHADOW_START_TAU/σ` that double until they
@@ -40,10 +41,56 @@ pub const AO_DIRECTIONS: [[f32; 3]; 6] = [
 /// a ray reaches 63 mm with 6 samples. Fixed in mm, so no step setting changes them.
 pub const AO_SEGMENTS: [f32; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
+/// One volume seen from a shadow ray: where along the ray it keeps matter, and its value
+/// at the ray's last point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowSpan {
+    /// The ray's interval (mm) inside the volume's kept part ([`ray_box`]; `(0, 0)` when
+    /// it never enters it).
+    pub span: (f32, f32),
+    /// The volume's unclamped windowed value at the last point ([`volume_value`]).
+    pub end: VolumeValue,
+}
+
+/// Every volume's [`ShadowSpan`] for a shadow ray starting at `ray.origin`, and the
+/// ray's last exit (mm; 0 when it meets no volume).
+pub fn shadow_spans(scene: &PreparedScene, ray: &Ray) -> (Vec<ShadowSpan>, f32) {
+    let spans: Vec<ShadowSpan> = (scene.volumes.iter())
+        .map(|v| ShadowSpan {
+            span: ray_box(v, ray).unwrap_or((0.0, 0.0)),
+            end: volume_value(v, ray.origin),
+        })
+        .collect();
+    let exit = spans.iter().fold(0.0f32, |m, s| m.max(s.span.1));
+    (spans, exit)
+}
+
+/// The summed optical depth of all volumes along the shadow step `[s0, s1]` (mm along
+/// `ray`, [`step_depth`]), each volume's value moved on to the step's end; and whether
+/// any volume may hold matter there (when none does, empty-space skipping may jump).
+pub fn shadow_step(
+    scene: &PreparedScene,
+    ray: &Ray,
+    (s0, s1): (f32, f32),
+    spans: &mut [ShadowSpan],
+) -> (f32, bool) {
+    let x = ray.origin + s1 * ray.dir;
+    let (mut tau, mut matter) = (0.0f32, false);
+    for (v, sp) in scene.volumes.iter().zip(spans.iter_mut()) {
+        let b = volume_value(v, x);
+        tau += step_depth(v, ray, sp.span, (s0, s1), (sp.end, b));
+        matter |= matches!(b, VolumeValue::At(_));
+        sp.end = b;
+    }
+    (tau, matter)
+}
+
 /// Optical depth from world point `x` along unit `dir` to the last box exit (or until it
 /// passes `tau_stop`, when the value returned is the first that did). `sigma_start` is
 /// the extinction (per mm) at `x`: the first sub-step is `SHADOW_START_TAU/σ` long and
-/// the sub-steps double up to the shadow step.
+/// the sub-steps double up to the shadow step. Each step's depth is pre-integrated from
+/// the values at its ends ([`shadow_step`]), so dense matter thinner than a step, and a
+/// clip plane or box face inside one, count as much as they would at any step length.
 pub fn shadow_depth(
     scene: &PreparedScene,
     x: Vec3,
@@ -51,7 +98,8 @@ pub fn shadow_depth(
     sigma_start: f32,
     tau_stop: f32,
 ) -> f32 {
-    let t_exit = last_exit(scene, &Ray { origin: x, dir });
+    let ray = Ray { origin: x, dir };
+    let (mut spans, t_exit) = shadow_spans(scene, &ray);
     let ds = scene.settings.shadow_step_mm;
     let mut h = if sigma_start > 0.0 {
         (SHADOW_START_TAU / sigma_start).min(ds)
@@ -61,17 +109,17 @@ pub fn shadow_depth(
     let (mut s, mut tau) = (0.0f32, 0.0f32);
     while s < t_exit {
         let len = h.min(t_exit - s);
-        let mid = s + 0.5 * len;
-        let xi = x + mid * dir;
-        let sigma = extinction_at(scene, xi);
-        tau += sigma * len;
+        let (depth, matter) = shadow_step(scene, &ray, (s, s + len), &mut spans);
+        tau += depth;
         if tau >= tau_stop {
             return tau;
         }
-        let next = match sigma == 0.0 && scene.settings.empty_space_skipping {
-            true => (mid + empty_skip(scene, xi, dir)).max(s + len),
-            false => s + len,
-        };
+        let mut next = s + len;
+        if !matter && scene.settings.empty_space_skipping {
+            // Every volume is outside, clipped or in an empty brick at the step's end,
+            // so the jump's far end is one too: its values stay `None`.
+            next += empty_skip(scene, ray.origin + next * dir, dir);
+        }
         if next <= s {
             break;
         }

@@ -63,6 +63,10 @@ pub struct Lut {
     pub albedo_sigma: Vec<[f32; 4]>,
     /// Scatter fraction β.
     pub scatter: Vec<f32>,
+    /// `∫₀^{s_i} σ(u) du` at each entry `s_i` (per mm × window units): the running
+    /// integral of the interpolated extinction, so a step's mean extinction between two
+    /// windowed values costs two lookups ([`mean_sigma`]).
+    pub sigma_integral: Vec<f32>,
 }
 
 impl TransferFunction {
@@ -163,9 +167,11 @@ impl TransferFunction {
             albedo_sigma.push([p.color[0], p.color[1], p.color[2], sigma]);
             scatter.push(p.scatter);
         }
+        let sigma_integral = running_integral(&albedo_sigma);
         Lut {
             albedo_sigma,
             scatter,
+            sigma_integral,
         }
     }
 
@@ -285,6 +291,63 @@ impl Lut {
     }
 }
 
+/// The running integral of the entries' interpolated extinction (trapezoids, exact for
+/// the linear interpolation between entries).
+fn running_integral(albedo_sigma: &[[f32; 4]]) -> Vec<f32> {
+    let du = 1.0 / (LUT_SIZE - 1) as f32;
+    let mut sum = 0.0f32;
+    let mut out = Vec::with_capacity(albedo_sigma.len());
+    out.push(0.0);
+    for w in albedo_sigma.windows(2) {
+        sum += 0.5 * (w[0][3] + w[1][3]) * du;
+        out.push(sum);
+    }
+    out
+}
+
+/// The LUT's interpolated extinction (per mm) at `s`, `density` applied: `classify`'s
+/// `sigma` without the albedo and β.
+#[inline]
+pub fn sigma_at(lut: &Lut, s: f32, density: f32) -> f32 {
+    let x = s.clamp(0.0, 1.0) * (LUT_SIZE - 1) as f32;
+    let i0 = (x.floor() as usize).min(LUT_SIZE - 2);
+    let (a, b) = (lut.albedo_sigma[i0][3], lut.albedo_sigma[i0 + 1][3]);
+    (a + (b - a) * (x - i0 as f32)) * density
+}
+
+/// `(∫₀^s σ(u) du, σ(s))` of the LUT's interpolated extinction (without density) at an
+/// unclamped windowed value `s`: below 0 and above 1 the extinction is the end entry's,
+/// as the window's clamp makes it, so the integral runs on linearly there.
+#[inline]
+pub fn sigma_integral(lut: &Lut, s: f32) -> (f32, f32) {
+    let n = (LUT_SIZE - 1) as f32;
+    let c = s.clamp(0.0, 1.0);
+    let x = c * n;
+    let i0 = (x.floor() as usize).min(LUT_SIZE - 2);
+    let f = x - i0 as f32;
+    let (a, b) = (lut.albedo_sigma[i0][3], lut.albedo_sigma[i0 + 1][3]);
+    let sigma = a + (b - a) * f;
+    let inside = lut.sigma_integral[i0] + (a * f + 0.5 * (b - a) * f * f) / n;
+    (inside + sigma * (s - c), sigma)
+}
+
+/// Windowed values closer than this count as one: the step's mean extinction is then
+/// the mean of its ends' (a quarter of a LUT entry's spacing).
+pub const MEAN_SIGMA_FLAT: f32 = 0.25 / (LUT_SIZE - 1) as f32;
+
+/// The mean extinction (per mm) along a step whose unclamped windowed value runs
+/// linearly from `sa` to `sb` (pre-integrated classification): a thin layer of dense
+/// matter between two samples still counts, where a point sample would miss it.
+#[inline]
+pub fn mean_sigma(lut: &Lut, sa: f32, sb: f32, density: f32) -> f32 {
+    let (a, b) = (sigma_integral(lut, sa), sigma_integral(lut, sb));
+    let mean = match (sb - sa).abs() < MEAN_SIGMA_FLAT {
+        true => 0.5 * (a.1 + b.1),
+        false => (b.0 - a.0) / (sb - sa),
+    };
+    mean * density
+}
+
 /// Maps a physical value to `s ∈ [0,1]` through the window `[lo, lo + 1/inv_width]`.
 #[inline]
 pub fn window(value: f32, lo: f32, inv_width: f32) -> f32 {
@@ -294,6 +357,32 @@ pub fn window(value: f32, lo: f32, inv_width: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every preset's pre-integrated mean extinction against a 20 000-interval midpoint
+    /// sum of the interpolated (and clamped) extinction, over steps inside the window,
+    /// across it and past both ends of it; equal ends give the point value.
+    #[test]
+    fn mean_sigma_is_the_mean_of_the_interpolated_extinction() {
+        let ends = [-0.3f32, 0.0, 0.013, 0.2, 0.37, 0.5, 0.5004, 0.81, 1.0, 1.4];
+        for name in PRESETS {
+            let lut = TransferFunction::preset(name).unwrap().bake();
+            for &a in &ends {
+                for &b in &ends {
+                    let n = 20_000;
+                    let fine = (0..n)
+                        .map(|i| a + (b - a) * (i as f32 + 0.5) / n as f32)
+                        .map(|u| sigma_at(&lut, u, 2.0))
+                        .sum::<f32>()
+                        / n as f32;
+                    let got = mean_sigma(&lut, a, b, 2.0);
+                    let tol = 1e-3 * fine.abs().max(1.0);
+                    assert!((got - fine).abs() < tol, "{name} {a}..{b}: {got} vs {fine}");
+                }
+                let point = sigma_at(&lut, a, 2.0);
+                assert!((mean_sigma(&lut, a, a, 2.0) - point).abs() < 1e-6 * point.max(1.0));
+            }
+        }
+    }
 
     #[test]
     fn presets_are_valid_and_bake() {

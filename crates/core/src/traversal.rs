@@ -10,7 +10,7 @@ use crate::camera::Ray;
 use crate::clip::{Crossing, clip_interval, plane_crossings};
 use crate::majorant::{BRICK, majorant_lookup};
 use crate::prepared::{PreparedScene, PreparedVolume};
-use crate::transfer::classify;
+use crate::transfer::{classify, mean_sigma, sigma_at};
 
 /// The interval `[t_enter, t_exit]` (mm) where `ray` is inside the volume's box
 /// `[box_lo, box_hi]` in index space (`[-0.5, n-0.5]³` uncropped) and on the kept side
@@ -111,6 +111,73 @@ pub fn volume_extinction(vol: &PreparedVolume, x: Vec3) -> f32 {
         return 0.0;
     }
     classify(&vol.lut, vol.sample_s(p), vol.density).sigma
+}
+
+/// What a ray finds of one volume at a point ([`volume_value`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum VolumeValue {
+    /// The unclamped windowed value there.
+    At(f32),
+    /// An empty brick: no matter there (the majorant grid says so, no fetch made).
+    Empty,
+    /// Outside the volume's box or clipped away.
+    Out,
+}
+
+/// One volume's unclamped windowed value at world point `x`, where it may hold matter.
+#[inline]
+pub fn volume_value(vol: &PreparedVolume, x: Vec3) -> VolumeValue {
+    let p = vol.to_index(x);
+    if !vol.inside(p) || !vol.keeps(x) {
+        return VolumeValue::Out;
+    }
+    if majorant_lookup(&vol.majorant, p) == 0.0 {
+        return VolumeValue::Empty;
+    }
+    VolumeValue::At(vol.sample_s_unclamped(p))
+}
+
+/// The optical depth of one volume along the step `[s0, s1]` (mm along `ray`) whose
+/// ends hold the values `a` and `b` ([`volume_value`]), `span` being the part of the ray
+/// where the volume keeps matter ([`ray_box`]): the pre-integrated mean extinction of
+/// the values at the ends of the step's part inside `span` ([`mean_sigma`]). Where a box
+/// face or clip plane cuts the step, the value is sampled there too (once per face a
+/// ray crosses), since the matter ends there and not at a sample; so it is where a step
+/// starts or ends on the span's end and rounding put that end outside. Where an end
+/// lies in an empty brick, half the other end's extinction.
+#[inline]
+pub fn step_depth(
+    vol: &PreparedVolume,
+    ray: &Ray,
+    span: (f32, f32),
+    (s0, s1): (f32, f32),
+    (a, b): (VolumeValue, VolumeValue),
+) -> f32 {
+    use VolumeValue::{At, Out};
+    let (lo, hi) = (s0.max(span.0), s1.min(span.1));
+    if hi <= lo {
+        return 0.0;
+    }
+    let at = |t: f32| At(vol.sample_s_unclamped(vol.to_index(ray.origin + t * ray.dir)));
+    let a = match a {
+        _ if lo > s0 => at(lo),
+        Out if lo == span.0 => at(lo),
+        a => a,
+    };
+    let b = match b {
+        _ if hi < s1 => at(hi),
+        Out if hi == span.1 => at(hi),
+        b => b,
+    };
+    let one = |e: VolumeValue| match e {
+        At(s) => sigma_at(&vol.lut, s, vol.density),
+        _ => 0.0,
+    };
+    (hi - lo)
+        * match (a, b) {
+            (At(a), At(b)) => mean_sigma(&vol.lut, a, b, vol.density),
+            _ => 0.5 * (one(a) + one(b)),
+        }
 }
 
 /// One volume's scattering coefficient (extinction × albedo, per mm, rgb) and extinction

@@ -150,7 +150,9 @@ fn a_cut_half_space_single_scattering_at_any_step() {
 /// (`march::Face::depth`): 7.8 % at Δ 0.5 / Δs 1, 13.7 % at Δ 1 / Δs 0.25, 5.9 % at
 /// 0.25 / 2, 17.4 % at 2 / 0.5 and 7.3 % at 0.5 / 0.05; before it (lead 0 at a face)
 /// 10.6, 16.1, 6.6, 18.9 and 11.3 %, and with the bisection alone 17.5, 22, –, 25 and
-/// – %. The half-space test above, with a sharp face, is within 5 % (worst 3.1 %).
+/// – %. With the shadow ray pre-integrated between its steps' ends (2026-12-20): 7.7,
+/// 14.1, 5.8, 19.1 and 7.4 %, so the rest is the primary march's. The half-space tests
+/// above, with a sharp face, are within 5 % (worst 2.6 %, 3.1 % before; 0.09 % cut).
 #[test]
 fn opaque_l1_is_independent_of_each_step() {
     let affine = Mat4::from_scale(Vec3::splat(1.0));

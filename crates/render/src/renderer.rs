@@ -296,12 +296,17 @@ impl Renderer {
         for (slot, (vol, tex)) in prepared.volumes.iter().zip(&self.textures).enumerate() {
             vols[slot] = VolumeUniform::new(vol, slot, tex.texel, majorants.len() as u32);
             lut.extend_from_slice(&vol.lut.albedo_sigma);
-            scatter.extend_from_slice(&vol.lut.scatter);
+            // (C_i, σ_i, σ_i+1, β_i) per entry: bindings.wgsl `lut_sigma`.
+            let e = &vol.lut.albedo_sigma;
+            scatter.extend((0..LUT_SIZE).map(|i| {
+                let next = e[(i + 1).min(LUT_SIZE - 1)][3];
+                [vol.lut.sigma_integral[i], e[i][3], next, vol.lut.scatter[i]]
+            }));
             majorants.extend_from_slice(&vol.majorant.max_sigma);
         }
         // Storage buffers may not be empty.
         lut.push([0.0; 4]);
-        scatter.push(0.0);
+        scatter.push([0.0; 4]);
         majorants.push(0.0);
         let buf = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
             self.device
@@ -332,7 +337,7 @@ impl Renderer {
             volumes: buf("volumes", bytemuck::cast_slice(&vols), u),
             records: vols,
             lut: buf("lut", bytemuck::cast_slice(&lut), s),
-            scatter: buf("lut scatter", bytemuck::cast_slice(&scatter), s),
+            scatter: buf("lut sigma and scatter", bytemuck::cast_slice(&scatter), s),
             majorants: buf("majorants", bytemuck::cast_slice(&majorants), s),
             bounds,
         });

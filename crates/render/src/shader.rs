@@ -197,6 +197,7 @@ pub fn constants(kernel: Kernel) -> String {
     s += &f("GRAZING_COSINE", march::GRAZING_COSINE);
     s += &f("MAX_RATE_RATIO", march::MAX_RATE_RATIO);
     s += &f("SHADOW_START_TAU", shadow::SHADOW_START_TAU);
+    s += &f("MEAN_SIGMA_FLAT", lumivol_core::transfer::MEAN_SIGMA_FLAT);
     s += &f("TAU_OPAQUE", shadow::TAU_OPAQUE);
     s += &f("DIFFUSE_STEP_FACTOR", shadow::DIFFUSE_STEP_FACTOR);
     s += &f("MS_GAIN", l2::MS_GAIN);
@@ -262,7 +263,7 @@ fn loops(volumes: usize) -> String {
     format!(
         "{}fn scattering_at(x: vec3f) -> vec4f {{\n    var m = vec4f(0.0);\n{}    return m;\n}}\n\n\
          fn empty_skip(x: vec3f, dir: vec3f) -> f32 {{\n    var skip = BIG;\n{}    return skip;\n}}\n\n\
-         fn entry_faces(origin: vec3f, dir: vec3f) {{\n{}}}\n\n{}",
+         fn entry_faces(origin: vec3f, dir: vec3f) {{\n{}}}\n\n{}{}",
         traversal_loops(volumes),
         each(&|k| format!("    m += volume_scattering_{k}(x);\n")),
         each(&|k| format!(
@@ -270,6 +271,63 @@ fn loops(volumes: usize) -> String {
         )),
         each(&|k| format!("    faces[{k}] = entry_face_{k}(origin, dir);\n")),
         sample_point(volumes),
+        shadow_depth(volumes),
+    )
+}
+
+/// The generated `shadow_depth` (twin: lumivol_core::shadow::shadow_depth): each
+/// volume's kept span and last value in locals of its own, not an array, so that no
+/// driver has to keep them in memory.
+fn shadow_depth(volumes: usize) -> String {
+    let each = |f: &dyn Fn(usize) -> String| each_slot(volumes, f);
+    let start = each(&|k| {
+        format!(
+            "    i = ray_box_{k}(x, dir);\n    if i.x < i.y {{ t_exit = max(t_exit, i.y); }} else {{ i = vec2f(0.0); }}\n    let span{k} = i;\n    var end{k} = volume_value_{k}(x);\n"
+        )
+    });
+    let step = each(&|k| {
+        format!(
+            "        b = volume_value_{k}(xe);\n        tau += step_depth_{k}(x, dir, span{k}, seg, end{k}, b);\n        matter = max(matter, b.y);\n        end{k} = b;\n"
+        )
+    });
+    format!(
+        "
+// Optical depth from x along unit dir to the last box exit, or until it passes tau_stop;
+// each step pre-integrated between its ends' values (step_depth_SLOT). Each iteration
+// counts against llvmpipe's loop budget (lumivol_render::passes).
+fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {{
+    var t_exit = 0.0;
+    var i: vec2f;
+    var b: vec2f;
+{start}    let ds = scene.shadow_step_mm;
+    var h = ds;
+    if sigma_start > 0.0 {{
+        h = min(SHADOW_START_TAU / sigma_start, ds);
+    }}
+    var s = 0.0;
+    var tau = 0.0;
+    while s < t_exit {{
+        let len = min(h, t_exit - s);
+        let seg = vec2f(s, s + len);
+        let xe = x + seg.y * dir;
+        var matter = 0.0;
+{step}        if tau >= tau_stop {{
+            return tau;
+        }}
+        var next = s + len;
+        // Every volume outside, clipped or in an empty brick at the step's end.
+        if matter == 0.0 && scene.empty_space_skipping != 0u {{
+            next += empty_skip(x + next * dir, dir);
+        }}
+        if next <= s {{
+            break;
+        }}
+        s = next;
+        h = min(2.0 * h, select(ds, DIFFUSE_STEP_FACTOR * ds, tau >= TAU_OPAQUE));
+    }}
+    return tau;
+}}
+"
     )
 }
 

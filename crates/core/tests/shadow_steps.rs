@@ -1,0 +1,111 @@
+//! The shadow ray's optical depth does not depend on its step: dense matter thinner than
+//! a step and a clip plane inside one count as they do at a 0.01 mm step
+//! (`shadow::shadow_depth`, pre-integrated between each step's end values).
+
+mod common;
+
+use common::*;
+use glam::{Mat4, Vec3};
+use lumivol_core::clip::ClipPlane;
+use lumivol_core::prepared::PreparedScene;
+use lumivol_core::shadow::shadow_depth;
+use lumivol_core::transfer::{ControlPoint, TransferFunction};
+use lumivol_core::traversal::extinction_at;
+
+/// 33 × 33 × 33 voxels of 1 mm whose value rises 1/32 per mm along x.
+fn ramp_volume() -> lumivol_core::VolumeData {
+    field_volume("ramp", [33; 3], Mat4::IDENTITY, |x| x.x / 32.0)
+}
+
+/// Optical depth from `x` towards the light at shadow step `ds` (mm).
+fn depth(scene: &mut PreparedScene, x: Vec3, ds: f32) -> f32 {
+    scene.settings.shadow_step_mm = ds;
+    let sigma = extinction_at(scene, x);
+    shadow_depth(scene, x, scene.light_dir, sigma, 1e9)
+}
+
+/// A layer 0.64 mm thick (the TF's opacity plateau of 0.99 at s = 0.495…0.505, σ 4.6/mm
+/// over 0.32 mm of a 1/32-per-mm ramp, with ramps either side) between the starting points and the light, crossed at several slants
+/// and offsets: at shadow steps 0.25 to 2 mm the depth stays within 3 % of the 0.01 mm
+/// one. The midpoint samples the shadow ray took before gave 0 to 2.9× the depth at a
+/// 1 mm step and 0 to 5.8× at 2 mm on this test and the next (measured 2026-12-20).
+#[test]
+fn a_thin_dense_layer_shadows_alike_at_any_shadow_step() {
+    let p = |s, o| ControlPoint {
+        s,
+        color: [0.8; 3],
+        opacity: o,
+        scatter: 1.0,
+    };
+    let tf = TransferFunction::new(
+        vec![
+            p(0.0, 0.0),
+            p(0.49, 0.0),
+            p(0.495, 0.99),
+            p(0.505, 0.99),
+            p(0.51, 0.0),
+            p(1.0, 0.0),
+        ],
+        1.0,
+    )
+    .unwrap();
+    let mut scene = single(ramp_volume(), tf);
+    let mut worst = 0.0f32;
+    for light in [Vec3::X, Vec3::new(1.0, 0.4, 0.2), Vec3::new(0.5, -0.6, 0.6)] {
+        scene.light.direction = light.normalize().to_array();
+        let mut prepared = PreparedScene::new(&scene);
+        for k in 0..16 {
+            // 6 mm in front of the layer (x = 16 mm) along the light, at offsets that
+            // put the steps' ends anywhere against it.
+            let on_layer = Vec3::new(16.0, 12.0 + 0.37 * k as f32, 12.0 + 0.71 * k as f32);
+            let x = on_layer - (6.0 + 0.113 * k as f32) * light.normalize();
+            let exact = depth(&mut prepared, x, 0.01);
+            assert!(exact > 1.0, "the layer must shadow {x}: {exact}");
+            for ds in [0.25, 1.0, 2.0] {
+                let got = depth(&mut prepared, x, ds);
+                let err = (got / exact - 1.0).abs();
+                worst = worst.max(err);
+                assert!(err < 0.03, "light {light}, {x}, Δs {ds}: {got} vs {exact}");
+            }
+        }
+    }
+    eprintln!("worst {:.2} %", 100.0 * worst);
+}
+
+/// Dense matter (σ 2/mm) cut by a clip plane: from points 0.1 to 3 mm inside, towards a
+/// light that leaves through the plane at a slant, the depth is σ·d/cos θ at shadow
+/// steps of 0.1 to 4 mm within 2 %, since the step that holds the plane is integrated up
+/// to the plane.
+#[test]
+fn a_clip_plane_ends_the_shadow_where_it_cuts() {
+    let sigma = 2.0f32;
+    let mut scene = single(
+        ramp_volume(),
+        constant_tf([0.8; 3], 1.0 - (-sigma).exp(), 1.0),
+    );
+    let normal = Vec3::new(1.0, 0.2, 0.1).normalize();
+    let origin = Vec3::splat(16.0);
+    // The plane keeps the side away from `normal`, where the points are.
+    scene.clip_planes = vec![ClipPlane::new(origin, -normal)];
+    let mut worst = 0.0f32;
+    for light in [normal, Vec3::new(1.0, 0.6, -0.3).normalize()] {
+        scene.light.direction = light.to_array();
+        let mut prepared = PreparedScene::new(&scene);
+        for d in [0.1f32, 0.37, 0.8, 1.5, 3.0] {
+            // Points of value ≥ 0.05 (x ≥ 1.6 mm), so the TF's matter is full there.
+            let x = origin - d * normal + Vec3::new(0.0, 0.13 * d, -0.07 * d);
+            let dist = (origin - x).dot(normal);
+            let exact = sigma * dist / light.dot(normal);
+            for ds in [0.1, 0.3, 0.5, 1.0, 2.0, 4.0] {
+                let got = depth(&mut prepared, x, ds);
+                let err = (got / exact - 1.0).abs();
+                worst = worst.max(err);
+                assert!(
+                    err < 0.02,
+                    "light {light}, d {d}, Δs {ds}: {got} vs {exact}"
+                );
+            }
+        }
+    }
+    eprintln!("worst {:.2} %", 100.0 * worst);
+}
