@@ -39,7 +39,7 @@ fn mean_sigma_SLOT(sa: f32, sb: f32) -> f32 {
     let a = sigma_integral_SLOT(sa);
     let b = sigma_integral_SLOT(sb);
     let d = sb - sa;
-    let flat = abs(d) < MEAN_SIGMA_FLAT;
+    let flat = abs(d) < MEAN_SIGMA_FLAT || clamp(sa, 0.0, 1.0) == clamp(sb, 0.0, 1.0);
     let mean = select((b.x - a.x) / select(d, 1.0, flat), 0.5 * (a.y + b.y), flat);
     return mean * volumes[SLOT].density;
 }

@@ -165,10 +165,10 @@ fn step_depth_SLOT(origin: vec3f, dir: vec3f, span: vec2f, s: vec2f, a_in: vec2f
     }
     var a = a_in;
     var b = b_in;
-    if lo > s.x || (lo == span.x && a.y < 0.0) {
+    if lo > s.x || a.y < 0.0 {
         a = vec2f(sample_s_unclamped_SLOT(to_index_SLOT(origin + lo * dir)), 1.0);
     }
-    if hi < s.y || (hi == span.y && b.y < 0.0) {
+    if hi < s.y || b.y < 0.0 {
         b = vec2f(sample_s_unclamped_SLOT(to_index_SLOT(origin + hi * dir)), 1.0);
     }
     if a.y > 0.0 && b.y > 0.0 {

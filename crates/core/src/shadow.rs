@@ -116,8 +116,9 @@ pub fn shadow_depth(
         }
         let mut next = s + len;
         if !matter && scene.settings.empty_space_skipping {
-            // Every volume is outside, clipped or in an empty brick at the step's end,
-            // so the jump's far end is one too: its values stay `None`.
+            // Every volume is outside, clipped or in an empty brick at the step's end;
+            // the values stay, and a volume whose kept part starts where the jump
+            // lands reads `Out` there, which `step_depth` fetches at its face.
             next += empty_skip(scene, ray.origin + next * dir, dir);
         }
         if next <= s {

@@ -332,7 +332,8 @@ pub fn sigma_integral(lut: &Lut, s: f32) -> (f32, f32) {
 }
 
 /// Windowed values closer than this count as one: the step's mean extinction is then
-/// the mean of its ends' (a quarter of a LUT entry's spacing).
+/// the mean of its ends' (a quarter of a LUT entry's spacing). So do two values past
+/// the same end of the window, where the extinction is that end's.
 pub const MEAN_SIGMA_FLAT: f32 = 0.25 / (LUT_SIZE - 1) as f32;
 
 /// The mean extinction (per mm) along a step whose unclamped windowed value runs
@@ -341,7 +342,8 @@ pub const MEAN_SIGMA_FLAT: f32 = 0.25 / (LUT_SIZE - 1) as f32;
 #[inline]
 pub fn mean_sigma(lut: &Lut, sa: f32, sb: f32, density: f32) -> f32 {
     let (a, b) = (sigma_integral(lut, sa), sigma_integral(lut, sb));
-    let mean = match (sb - sa).abs() < MEAN_SIGMA_FLAT {
+    let flat = (sb - sa).abs() < MEAN_SIGMA_FLAT || sa.clamp(0.0, 1.0) == sb.clamp(0.0, 1.0);
+    let mean = match flat {
         true => 0.5 * (a.1 + b.1),
         false => (b.0 - a.0) / (sb - sa),
     };
@@ -358,14 +360,26 @@ pub fn window(value: f32, lo: f32, inv_width: f32) -> f32 {
 mod tests {
     use super::*;
 
-    /// Every preset's pre-integrated mean extinction against a 20 000-interval midpoint
-    /// sum of the interpolated (and clamped) extinction, over steps inside the window,
-    /// across it and past both ends of it; equal ends give the point value.
+    /// Every preset's pre-integrated mean extinction, and a TF dense at both ends of
+    /// its window, against a 20 000-interval midpoint sum of the interpolated (and
+    /// clamped) extinction, over steps inside the window, across it and past both ends.
     #[test]
     fn mean_sigma_is_the_mean_of_the_interpolated_extinction() {
         let ends = [-0.3f32, 0.0, 0.013, 0.2, 0.37, 0.5, 0.5004, 0.81, 1.0, 1.4];
-        for name in PRESETS {
-            let lut = TransferFunction::preset(name).unwrap().bake();
+        let p = |s, opacity| ControlPoint {
+            s,
+            color: [1.0; 3],
+            opacity,
+            scatter: 0.5,
+        };
+        let dense_ends = TransferFunction::new(vec![p(0.0, 0.6), p(0.5, 0.1), p(1.0, 0.9)], 1.0);
+        let mut tfs: Vec<TransferFunction> = PRESETS
+            .iter()
+            .map(|n| TransferFunction::preset(n).unwrap())
+            .collect();
+        tfs.push(dense_ends.unwrap());
+        for (k, tf) in tfs.iter().enumerate() {
+            let lut = tf.bake();
             for &a in &ends {
                 for &b in &ends {
                     let n = 20_000;
@@ -375,11 +389,12 @@ mod tests {
                         .sum::<f32>()
                         / n as f32;
                     let got = mean_sigma(&lut, a, b, 2.0);
-                    let tol = 1e-3 * fine.abs().max(1.0);
-                    assert!((got - fine).abs() < tol, "{name} {a}..{b}: {got} vs {fine}");
+                    let tol = 1e-3 * fine.abs() + 1e-5;
+                    assert!(
+                        (got - fine).abs() < tol,
+                        "TF {k}, {a}..{b}: {got} vs {fine}"
+                    );
                 }
-                let point = sigma_at(&lut, a, 2.0);
-                assert!((mean_sigma(&lut, a, a, 2.0) - point).abs() < 1e-6 * point.max(1.0));
             }
         }
     }

@@ -142,9 +142,10 @@ pub fn volume_value(vol: &PreparedVolume, x: Vec3) -> VolumeValue {
 /// where the volume keeps matter ([`ray_box`]): the pre-integrated mean extinction of
 /// the values at the ends of the step's part inside `span` ([`mean_sigma`]). Where a box
 /// face or clip plane cuts the step, the value is sampled there too (once per face a
-/// ray crosses), since the matter ends there and not at a sample; so it is where a step
-/// starts or ends on the span's end and rounding put that end outside. Where an end
-/// lies in an empty brick, half the other end's extinction.
+/// ray crosses), since the matter ends there and not at a sample; so it is wherever an
+/// end inside the span reads `Out` (rounding at the face, or a value left from before an
+/// empty-space jump that landed on the face). Where an end lies in an empty brick, half
+/// the other end's extinction.
 #[inline]
 pub fn step_depth(
     vol: &PreparedVolume,
@@ -161,12 +162,12 @@ pub fn step_depth(
     let at = |t: f32| At(vol.sample_s_unclamped(vol.to_index(ray.origin + t * ray.dir)));
     let a = match a {
         _ if lo > s0 => at(lo),
-        Out if lo == span.0 => at(lo),
+        Out => at(lo),
         a => a,
     };
     let b = match b {
         _ if hi < s1 => at(hi),
-        Out if hi == span.1 => at(hi),
+        Out => at(hi),
         b => b,
     };
     let one = |e: VolumeValue| match e {

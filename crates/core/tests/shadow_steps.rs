@@ -1,16 +1,21 @@
 //! The shadow ray's optical depth does not depend on its step: dense matter thinner than
-//! a step and a clip plane inside one count as they do at a 0.01 mm step
+//! a step, a clip plane inside one and a jump onto a cut count as they do at a 0.01 mm
+//! step or exactly
 //! (`shadow::shadow_depth`, pre-integrated between each step's end values).
 
 mod common;
 
 use common::*;
 use glam::{Mat4, Vec3};
+use std::sync::Arc;
+
+use lumivol_core::camera::Ray;
 use lumivol_core::clip::ClipPlane;
 use lumivol_core::prepared::PreparedScene;
 use lumivol_core::shadow::shadow_depth;
 use lumivol_core::transfer::{ControlPoint, TransferFunction};
-use lumivol_core::traversal::extinction_at;
+use lumivol_core::traversal::{extinction_at, ray_box};
+use lumivol_core::{Scene, SceneVolume};
 
 /// 33 × 33 × 33 voxels of 1 mm whose value rises 1/32 per mm along x.
 fn ramp_volume() -> lumivol_core::VolumeData {
@@ -28,7 +33,7 @@ fn depth(scene: &mut PreparedScene, x: Vec3, ds: f32) -> f32 {
 /// over 0.32 mm of a 1/32-per-mm ramp, with ramps either side) between the starting points and the light, crossed at several slants
 /// and offsets: at shadow steps 0.25 to 2 mm the depth stays within 3 % of the 0.01 mm
 /// one. The midpoint samples the shadow ray took before gave 0 to 2.9× the depth at a
-/// 1 mm step and 0 to 5.8× at 2 mm on this test and the next (measured 2026-12-20).
+/// 1 mm step and 0 to 5.8× at 2 mm here (measured 2026-12-20).
 #[test]
 fn a_thin_dense_layer_shadows_alike_at_any_shadow_step() {
     let p = |s, o| ControlPoint {
@@ -72,19 +77,41 @@ fn a_thin_dense_layer_shadows_alike_at_any_shadow_step() {
     eprintln!("worst {:.2} %", 100.0 * worst);
 }
 
-/// Dense matter (σ 2/mm) cut by a clip plane: from points 0.1 to 3 mm inside, towards a
-/// light that leaves through the plane at a slant, the depth is σ·d/cos θ at shadow
-/// steps of 0.1 to 4 mm within 2 %, since the step that holds the plane is integrated up
-/// to the plane.
-#[test]
-fn a_clip_plane_ends_the_shadow_where_it_cuts() {
-    let sigma = 2.0f32;
-    let mut scene = single(
-        ramp_volume(),
+/// A constant volume of 33³ voxels of 1 mm whose TF gives extinction `sigma` (per mm).
+fn block(sigma: f32) -> SceneVolume {
+    let data = field_volume("block", [33; 3], Mat4::IDENTITY, |_| 1.0);
+    let mut v = SceneVolume::new(
+        Arc::new(data),
         constant_tf([0.8; 3], 1.0 - (-sigma).exp(), 1.0),
     );
+    v.window = [0.0, 1.0];
+    v
+}
+
+/// The optical depth of `scene`'s volume `i` along the whole kept part of the shadow ray
+/// from `x`, if its extinction is `sigma` everywhere there.
+fn exact_depth(scene: &PreparedScene, i: usize, x: Vec3, sigma: f32) -> f32 {
+    let ray = Ray {
+        origin: x,
+        dir: scene.light_dir,
+    };
+    ray_box(&scene.volumes[i], &ray).map_or(0.0, |(t0, t1)| sigma * (t1 - t0))
+}
+
+/// Dense matter (σ 2/mm) cut by a clip plane through the volume's middle, with a second
+/// volume (σ 0.05/mm, not clipped) filling the same box, so that the shadow ray runs on
+/// past the plane and one of its steps holds it. From points 0.1 to 3 mm inside, towards
+/// a light that leaves through the plane at a slant, the depth is the two volumes'
+/// `σ·length` within 2 % at shadow steps of 0.1 to 4 mm. The midpoint samples counted the
+/// dense matter over the whole step that holds the plane, or none of it, by where the
+/// sample fell.
+#[test]
+fn a_clip_plane_inside_a_step_ends_the_shadow_where_it_cuts() {
     let normal = Vec3::new(1.0, 0.2, 0.1).normalize();
     let origin = Vec3::splat(16.0);
+    let mut thin = block(0.05);
+    thin.clipped = false;
+    let mut scene = Scene::with_auto_camera(vec![block(2.0), thin]);
     // The plane keeps the side away from `normal`, where the points are.
     scene.clip_planes = vec![ClipPlane::new(origin, -normal)];
     let mut worst = 0.0f32;
@@ -92,10 +119,43 @@ fn a_clip_plane_ends_the_shadow_where_it_cuts() {
         scene.light.direction = light.to_array();
         let mut prepared = PreparedScene::new(&scene);
         for d in [0.1f32, 0.37, 0.8, 1.5, 3.0] {
-            // Points of value ≥ 0.05 (x ≥ 1.6 mm), so the TF's matter is full there.
             let x = origin - d * normal + Vec3::new(0.0, 0.13 * d, -0.07 * d);
-            let dist = (origin - x).dot(normal);
-            let exact = sigma * dist / light.dot(normal);
+            let exact = exact_depth(&prepared, 0, x, 2.0) + exact_depth(&prepared, 1, x, 0.05);
+            for ds in [0.1, 0.3, 0.5, 1.0, 2.0, 4.0] {
+                let got = depth(&mut prepared, x, ds);
+                let err = (got / exact - 1.0).abs();
+                worst = worst.max(err);
+                assert!(
+                    err < 0.02,
+                    "light {light}, d {d}, Δs {ds}: {got} vs {exact}"
+                );
+            }
+        }
+    }
+    eprintln!("worst {:.2} %", 100.0 * worst);
+}
+
+/// The same dense matter alone, the shadow ray starting on the plane's clipped side and
+/// going into the kept matter: it finds no matter at first, jumps to the plane by
+/// empty-space skipping and counts the kept matter from the plane on, within 2 % at
+/// shadow steps of 0.1 to 4 mm, however the jump's landing rounds against the plane.
+#[test]
+fn a_shadow_ray_that_jumps_onto_a_cut_counts_the_matter_from_the_cut() {
+    let normal = Vec3::new(1.0, 0.2, 0.1).normalize();
+    let origin = Vec3::splat(16.0);
+    let mut scene = Scene::with_auto_camera(vec![block(2.0)]);
+    scene.clip_planes = vec![ClipPlane::new(origin, -normal)];
+    let mut worst = 0.0f32;
+    for light in [-normal, Vec3::new(-1.0, 0.3, 0.4).normalize()] {
+        scene.light.direction = light.to_array();
+        let mut prepared = PreparedScene::new(&scene);
+        for d in [0.3f32, 1.1, 2.7, 5.0] {
+            let x = origin + d * normal + Vec3::new(0.0, 0.11 * d, 0.05 * d);
+            let exact = exact_depth(&prepared, 0, x, 2.0);
+            assert!(
+                exact > 1.0,
+                "the ray must cross kept matter from {x}: {exact}"
+            );
             for ds in [0.1, 0.3, 0.5, 1.0, 2.0, 4.0] {
                 let got = depth(&mut prepared, x, ds);
                 let err = (got / exact - 1.0).abs();
