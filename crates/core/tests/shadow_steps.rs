@@ -98,6 +98,19 @@ fn exact_depth(scene: &PreparedScene, i: usize, x: Vec3, sigma: f32) -> f32 {
     ray_box(&scene.volumes[i], &ray).map_or(0.0, |(t0, t1)| sigma * (t1 - t0))
 }
 
+/// The worst relative error of the depth from `x` at shadow steps of 0.1 to 4 mm
+/// against `exact`, each held under 2 %.
+fn within_2_percent(prepared: &mut PreparedScene, x: Vec3, exact: f32, light: Vec3) -> f32 {
+    let mut worst = 0.0f32;
+    for ds in [0.1, 0.3, 0.5, 1.0, 2.0, 4.0] {
+        let got = depth(prepared, x, ds);
+        let err = (got / exact - 1.0).abs();
+        worst = worst.max(err);
+        assert!(err < 0.02, "light {light}, {x}, Δs {ds}: {got} vs {exact}");
+    }
+    worst
+}
+
 /// Dense matter (σ 2/mm) cut by a clip plane through the volume's middle, with a second
 /// volume (σ 0.05/mm, not clipped) filling the same box, so that the shadow ray runs on
 /// past the plane and one of its steps holds it. From points 0.1 to 3 mm inside, towards
@@ -121,15 +134,7 @@ fn a_clip_plane_inside_a_step_ends_the_shadow_where_it_cuts() {
         for d in [0.1f32, 0.37, 0.8, 1.5, 3.0] {
             let x = origin - d * normal + Vec3::new(0.0, 0.13 * d, -0.07 * d);
             let exact = exact_depth(&prepared, 0, x, 2.0) + exact_depth(&prepared, 1, x, 0.05);
-            for ds in [0.1, 0.3, 0.5, 1.0, 2.0, 4.0] {
-                let got = depth(&mut prepared, x, ds);
-                let err = (got / exact - 1.0).abs();
-                worst = worst.max(err);
-                assert!(
-                    err < 0.02,
-                    "light {light}, d {d}, Δs {ds}: {got} vs {exact}"
-                );
-            }
+            worst = worst.max(within_2_percent(&mut prepared, x, exact, light));
         }
     }
     eprintln!("worst {:.2} %", 100.0 * worst);
@@ -156,15 +161,7 @@ fn a_shadow_ray_that_jumps_onto_a_cut_counts_the_matter_from_the_cut() {
                 exact > 1.0,
                 "the ray must cross kept matter from {x}: {exact}"
             );
-            for ds in [0.1, 0.3, 0.5, 1.0, 2.0, 4.0] {
-                let got = depth(&mut prepared, x, ds);
-                let err = (got / exact - 1.0).abs();
-                worst = worst.max(err);
-                assert!(
-                    err < 0.02,
-                    "light {light}, d {d}, Δs {ds}: {got} vs {exact}"
-                );
-            }
+            worst = worst.max(within_2_percent(&mut prepared, x, exact, light));
         }
     }
     eprintln!("worst {:.2} %", 100.0 * worst);
