@@ -178,7 +178,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 /// Prints (stderr) the three pixels with the largest squared error and their share of
-/// the total, with the method's and the truth's luminance-free rgb sums and the truth's
+/// the total, with the method's and the truth's rgb sums and the truth's
 /// standard error there.
 fn worst_pixels(name: &str, row: &str, img: &Image, truth: &lumivol_core::path::PathImage) {
     let sum = |p: &[f32; 4]| p[0] + p[1] + p[2];

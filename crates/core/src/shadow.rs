@@ -7,6 +7,7 @@
 //! ends; the environment's rays take midpoint samples of segments fixed in mm.
 
 use glam::Vec3;
+use smallvec::SmallVec;
 
 use crate::camera::Ray;
 use crate::prepared::PreparedScene;
@@ -44,18 +45,21 @@ pub const AO_SEGMENTS: [f32; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 /// One volume seen from a shadow ray: where along the ray it keeps matter, and its value
 /// at the ray's last point.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ShadowSpan {
+struct ShadowSpan {
     /// The ray's interval (mm) inside the volume's kept part ([`ray_box`]; `(0, 0)` when
     /// it never enters it).
-    pub span: (f32, f32),
+    span: (f32, f32),
     /// The volume's unclamped windowed value at the last point ([`volume_value`]).
-    pub end: VolumeValue,
+    end: VolumeValue,
 }
+
+/// Every volume's spans, on the stack for the GPU's 8 volumes or fewer.
+type Spans = SmallVec<[ShadowSpan; 8]>;
 
 /// Every volume's [`ShadowSpan`] for a shadow ray starting at `ray.origin`, and the
 /// ray's last exit (mm; 0 when it meets no volume).
-pub fn shadow_spans(scene: &PreparedScene, ray: &Ray) -> (Vec<ShadowSpan>, f32) {
-    let spans: Vec<ShadowSpan> = (scene.volumes.iter())
+fn shadow_spans(scene: &PreparedScene, ray: &Ray) -> (Spans, f32) {
+    let spans: Spans = (scene.volumes.iter())
         .map(|v| ShadowSpan {
             span: ray_box(v, ray).unwrap_or((0.0, 0.0)),
             end: volume_value(v, ray.origin),
@@ -68,7 +72,7 @@ pub fn shadow_spans(scene: &PreparedScene, ray: &Ray) -> (Vec<ShadowSpan>, f32) 
 /// The summed optical depth of all volumes along the shadow step `[s0, s1]` (mm along
 /// `ray`, [`step_depth`]), each volume's value moved on to the step's end; and whether
 /// any volume may hold matter there (when none does, empty-space skipping may jump).
-pub fn shadow_step(
+fn shadow_step(
     scene: &PreparedScene,
     ray: &Ray,
     (s0, s1): (f32, f32),
@@ -89,7 +93,7 @@ pub fn shadow_step(
 /// passes `tau_stop`, when the value returned is the first that did). `sigma_start` is
 /// the extinction (per mm) at `x`: the first sub-step is `SHADOW_START_TAU/σ` long and
 /// the sub-steps double up to the shadow step. Each step's depth is pre-integrated from
-/// the values at its ends ([`shadow_step`]), so dense matter thinner than a step, and a
+/// the values at its ends (`traversal::step_depth`), so dense matter thinner than a step, and a
 /// clip plane or box face inside one, count as much as they would at any step length.
 pub fn shadow_depth(
     scene: &PreparedScene,

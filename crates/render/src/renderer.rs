@@ -31,7 +31,7 @@ struct SceneBuffers {
     /// What `volumes` holds, so a crop can rewrite just the boxes.
     records: [VolumeUniform; MAX_VOLUMES],
     lut: wgpu::Buffer,
-    scatter: wgpu::Buffer,
+    lut_sigma: wgpu::Buffer,
     majorants: wgpu::Buffer,
     bounds: MarchBounds,
 }
@@ -291,14 +291,14 @@ impl Renderer {
         let prepared = PreparedScene::new(scene);
         let mut vols = [<VolumeUniform as bytemuck::Zeroable>::zeroed(); MAX_VOLUMES];
         let mut lut = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
-        let mut scatter = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
+        let mut lut_sigma = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
         let mut majorants: Vec<f32> = Vec::new();
         for (slot, (vol, tex)) in prepared.volumes.iter().zip(&self.textures).enumerate() {
             vols[slot] = VolumeUniform::new(vol, slot, tex.texel, majorants.len() as u32);
             lut.extend_from_slice(&vol.lut.albedo_sigma);
             // (C_i, σ_i, σ_i+1, β_i) per entry: bindings.wgsl `lut_sigma`.
             let e = &vol.lut.albedo_sigma;
-            scatter.extend((0..LUT_SIZE).map(|i| {
+            lut_sigma.extend((0..LUT_SIZE).map(|i| {
                 let next = e[(i + 1).min(LUT_SIZE - 1)][3];
                 [vol.lut.sigma_integral[i], e[i][3], next, vol.lut.scatter[i]]
             }));
@@ -306,7 +306,7 @@ impl Renderer {
         }
         // Storage buffers may not be empty.
         lut.push([0.0; 4]);
-        scatter.push([0.0; 4]);
+        lut_sigma.push([0.0; 4]);
         majorants.push(0.0);
         let buf = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
             self.device
@@ -337,7 +337,7 @@ impl Renderer {
             volumes: buf("volumes", bytemuck::cast_slice(&vols), u),
             records: vols,
             lut: buf("lut", bytemuck::cast_slice(&lut), s),
-            scatter: buf("lut sigma and scatter", bytemuck::cast_slice(&scatter), s),
+            lut_sigma: buf("lut sigma", bytemuck::cast_slice(&lut_sigma), s),
             majorants: buf("majorants", bytemuck::cast_slice(&majorants), s),
             bounds,
         });
@@ -356,7 +356,7 @@ impl Renderer {
     /// dummy texture and the pipelines).
     pub fn gpu_bytes(&self) -> u64 {
         let buffers = self.buffers.as_ref().map_or(0, |b| {
-            [&b.scene, &b.volumes, &b.lut, &b.scatter, &b.majorants]
+            [&b.scene, &b.volumes, &b.lut, &b.lut_sigma, &b.majorants]
                 .iter()
                 .map(|x| x.size())
                 .sum()
@@ -672,7 +672,7 @@ impl Renderer {
             entry(0, b.scene.as_entire_binding()),
             entry(1, b.volumes.as_entire_binding()),
             entry(2, b.lut.as_entire_binding()),
-            entry(3, b.scatter.as_entire_binding()),
+            entry(3, b.lut_sigma.as_entire_binding()),
             entry(4, b.majorants.as_entire_binding()),
             entry(5, wgpu::BindingResource::Sampler(&self.sampler)),
         ];
