@@ -17,14 +17,13 @@ use rayon::prelude::*;
 
 use crate::camera::Ray;
 use crate::image::Image;
-use crate::majorant::MajorantGrid;
 use crate::math::orthonormal_basis;
 use crate::phase::hg_sample;
 use crate::prepared::PreparedScene;
 use crate::rng::{Rng, path_stream};
 use crate::sample::sample_volume;
 use crate::shading::{facing_normal, phase_split, shade_response};
-use crate::traversal::{last_exit, union_interval, volume_extinction};
+use crate::traversal::{last_exit, majorant_at, segment_length, union_interval, volume_extinction};
 
 /// Paths longer than this continue only by Russian roulette.
 pub const ROULETTE_DEPTH: u32 = 16;
@@ -263,32 +262,6 @@ fn pick_volume(scene: &PreparedScene, x: Vec3, rng: &mut Rng) -> Option<usize> {
         u -= s;
     }
     sigmas.iter().rposition(|s| *s > 0.0)
-}
-
-/// The length of a majorant segment (mm): twice the smallest reach of any volume's
-/// grid, so the bound looked up at a segment's midpoint holds along all of it.
-fn segment_length(scene: &PreparedScene) -> f32 {
-    2.0 * scene
-        .volumes
-        .iter()
-        .map(|v| v.majorant.reach_mm)
-        .fold(f32::INFINITY, f32::min)
-}
-
-/// The summed extinction bound (per mm) of all volumes around world point `x`.
-fn majorant_at(scene: &PreparedScene, x: Vec3) -> f32 {
-    scene
-        .volumes
-        .iter()
-        .map(|v| {
-            let p = v.to_index(x);
-            if MajorantGrid::out_of_reach(v.data.dims, p) {
-                0.0
-            } else {
-                v.majorant.lookup(p)
-            }
-        })
-        .sum()
 }
 
 /// Delta tracking along `ray` through the volumes: the distance to the first real

@@ -12,7 +12,10 @@ use smallvec::SmallVec;
 use crate::camera::Ray;
 use crate::prepared::PreparedScene;
 use crate::source::LightSample;
-use crate::traversal::{VolumeValue, empty_skip, ray_box, scattering_at, step_depth, volume_value};
+use crate::traversal::{
+    VolumeValue, empty_skip, majorant_at, ray_box, scattering_at, segment_length, step_depth,
+    volume_value,
+};
 
 /// Optical depth of the first shadow sub-step in matter of the starting point's
 /// extinction: the ray starts with steps of `SHADOW_START_TAU/σ` that double until they
@@ -22,8 +25,9 @@ pub const SHADOW_START_TAU: f32 = 0.25;
 /// Optical depth beyond which a transmittance counts as zero: `−ln(10⁻³)`.
 pub const TAU_OPAQUE: f32 = 6.9;
 
-/// How many shadow steps one step of the shadow ray may span once its optical depth has
-/// passed [`TAU_OPAQUE`] (only L2's ray goes on, for its diffuse light).
+/// How many shadow steps one step of the shadow ray may span: once its optical depth has
+/// passed [`TAU_OPAQUE`] (only L2's ray goes on, for its diffuse light), and far from its
+/// start where the majorant allows ([`longer_step`]).
 pub const DIFFUSE_STEP_FACTOR: f32 = 4.0;
 
 /// Directions of the ambient-occlusion estimate: three antipodal pairs of a rotated
@@ -92,7 +96,8 @@ fn shadow_step(
 /// Optical depth from world point `x` along unit `dir` to the last box exit (or until it
 /// passes `tau_stop`, when the value returned is the first that did). `sigma_start` is
 /// the extinction (per mm) at `x`: the first sub-step is `SHADOW_START_TAU/σ` long and
-/// the sub-steps double up to the shadow step. Each step's depth is pre-integrated from
+/// the sub-steps double up to the shadow step, and far away they may grow further where
+/// the majorant allows ([`longer_step`]). Each step's depth is pre-integrated from
 /// the values at its ends (`traversal::step_depth`), so dense matter thinner than a step, and a
 /// clip plane or box face inside one, count as much as they would at any step length.
 pub fn shadow_depth(
@@ -136,9 +141,39 @@ pub fn shadow_depth(
         } else {
             ds
         };
-        h = (2.0 * h).min(most);
+        h = longer_step(scene, &ray, s, (2.0 * h).min(most));
     }
     tau
+}
+
+/// How much a shadow step may grow with its distance from the shaded point (mm per mm):
+/// far occluders cast soft shadows, so far steps may be longer, as long as
+/// [`SHADOW_STEP_TAU`] bounds what they can hold.
+pub const SHADOW_STEP_GROWTH: f32 = 0.1;
+
+/// The most optical depth the extinction bound allows in a step longer than the shadow
+/// step: with the bound `μ` of the majorant grids around the step, `μ·h ≤` this.
+pub const SHADOW_STEP_TAU: f32 = 0.25;
+
+/// The shadow ray's next step from `s` mm: `h` (the shadow step's rule), or longer far
+/// from the start, up to `SHADOW_STEP_GROWTH·s`, the majorant segment (over which the
+/// bound holds) and `SHADOW_STEP_TAU/μ`, with `μ` the summed extinction bound at the
+/// longer step's midpoint: so a step that may hold dense matter is never lengthened, and
+/// no step is longer than [`DIFFUSE_STEP_FACTOR`] shadow steps (so a finer shadow step
+/// still refines the whole ray, and its depth converges as the step shrinks).
+fn longer_step(scene: &PreparedScene, ray: &Ray, s: f32, h: f32) -> f32 {
+    let ds = scene.settings.shadow_step_mm;
+    let grow = (SHADOW_STEP_GROWTH * s)
+        .min(DIFFUSE_STEP_FACTOR * ds)
+        .min(segment_length(scene));
+    if grow <= h {
+        return h;
+    }
+    let mu = majorant_at(scene, ray.origin + (s + 0.5 * grow) * ray.dir);
+    match mu * grow <= SHADOW_STEP_TAU {
+        true => grow,
+        false => h.max(SHADOW_STEP_TAU / mu).min(grow),
+    }
 }
 
 /// The light of every shadowed method at world point `x` (extinction `sigma` there): the

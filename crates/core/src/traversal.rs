@@ -8,7 +8,7 @@ use glam::Vec3;
 
 use crate::camera::Ray;
 use crate::clip::{Crossing, clip_interval, plane_crossings};
-use crate::majorant::{BRICK, majorant_lookup};
+use crate::majorant::{BRICK, MajorantGrid, majorant_lookup};
 use crate::prepared::{PreparedScene, PreparedVolume};
 use crate::transfer::{classify, mean_sigma, sigma_at};
 
@@ -272,4 +272,30 @@ pub fn empty_skip(scene: &PreparedScene, x: Vec3, dir: Vec3) -> f32 {
 pub fn next_sample(k: u32, start: f32, t_target: f32, t_max: f32, jitter: f32, step: f32) -> u32 {
     let t = t_target.min(t_max + step);
     (((t - start) / step - jitter).ceil().max(0.0) as u32).max(k + 1)
+}
+
+/// The length of a majorant segment (mm): twice the smallest reach of any volume's
+/// grid, so the bound looked up at a segment's midpoint holds along all of it.
+pub fn segment_length(scene: &PreparedScene) -> f32 {
+    2.0 * scene
+        .volumes
+        .iter()
+        .map(|v| v.majorant.reach_mm)
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// The summed extinction bound (per mm) of all volumes around world point `x`.
+pub fn majorant_at(scene: &PreparedScene, x: Vec3) -> f32 {
+    scene
+        .volumes
+        .iter()
+        .map(|v| {
+            let p = v.to_index(x);
+            if MajorantGrid::out_of_reach(v.data.dims, p) {
+                0.0
+            } else {
+                v.majorant.lookup(p)
+            }
+        })
+        .sum()
 }

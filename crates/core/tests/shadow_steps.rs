@@ -12,7 +12,7 @@ use std::sync::Arc;
 use lumivol_core::camera::Ray;
 use lumivol_core::clip::ClipPlane;
 use lumivol_core::prepared::PreparedScene;
-use lumivol_core::shadow::shadow_depth;
+use lumivol_core::shadow::{TAU_OPAQUE, shadow_depth};
 use lumivol_core::transfer::{ControlPoint, TransferFunction};
 use lumivol_core::traversal::{extinction_at, ray_box};
 use lumivol_core::{Scene, SceneVolume};
@@ -165,4 +165,64 @@ fn a_shadow_ray_that_jumps_onto_a_cut_counts_the_matter_from_the_cut() {
         }
     }
     eprintln!("worst {:.2} %", 100.0 * worst);
+}
+
+/// A 160 mm column of translucent matter (σ 0.01–0.05/mm, its value waving over 40 mm)
+/// with, optionally, a plate 4 mm thick (five voxels of value 1, σ 0.69/mm) 98 mm along
+/// the ray; the depth stays under `TAU_OPAQUE`, where steps follow the shadow step's rule.
+fn column(plate: bool) -> Scene {
+    let data = field_volume("column", [17, 17, 161], Mat4::IDENTITY, move |x| {
+        let wave = 0.3 + 0.05 * (x.z / 6.4).sin();
+        match plate && (98.0..=102.0).contains(&x.z) {
+            true => 1.0,
+            false => wave,
+        }
+    });
+    let p = |s, o| ControlPoint {
+        s,
+        color: [0.8; 3],
+        opacity: o,
+        scatter: 1.0,
+    };
+    let tf = TransferFunction::new(vec![p(0.0, 0.0), p(0.3, 0.01), p(1.0, 0.5)], 1.0).unwrap();
+    let mut scene = single(data, tf);
+    scene.light.direction = [0.0, 0.05, 1.0];
+    scene
+}
+
+/// The optical depth from `x` along `dir` by 0.01 mm midpoint sums of the extinction.
+fn fine_depth(scene: &PreparedScene, x: Vec3, dir: Vec3) -> f32 {
+    let ray = Ray { origin: x, dir };
+    let end = ray_box(&scene.volumes[0], &ray).map_or(0.0, |s| s.1);
+    let n = (end / 0.01).ceil() as u32;
+    let h = end / n as f32;
+    (0..n)
+        .map(|k| extinction_at(scene, x + (k as f32 + 0.5) * h * dir) * h)
+        .sum()
+}
+
+/// Far from its start the shadow ray's steps grow (`shadow::SHADOW_STEP_GROWTH`, up to
+/// 4 mm here), but only where the majorant bounds what a step can hold: the smooth
+/// column keeps its depth, and a plate 4 mm thick 98 mm away, no thicker than a grown
+/// step, still counts in full. Without the bound 15 % of the plate's depth is
+/// lost between grown steps' ends (measured 2026-12-21).
+#[test]
+fn grown_shadow_steps_keep_the_depth_and_do_not_step_over_a_far_plate() {
+    for plate in [false, true] {
+        let scene = column(plate);
+        let mut prepared = PreparedScene::new(&scene);
+        let dir = prepared.light_dir;
+        for k in 0..8 {
+            let x = Vec3::new(8.0 + 0.21 * k as f32, 6.0, 2.0 + 0.37 * k as f32);
+            let exact = fine_depth(&prepared, x, dir);
+            assert!(
+                exact > if plate { 3.5 } else { 1.0 },
+                "{plate} {x}: {exact}"
+            );
+            assert!(exact < TAU_OPAQUE, "{plate} {x}: {exact}");
+            let got = depth(&mut prepared, x, 1.0);
+            let err = (got / exact - 1.0).abs();
+            assert!(err < 0.03, "plate {plate}, {x}: {got} vs {exact}");
+        }
+    }
 }

@@ -200,6 +200,8 @@ pub fn constants(kernel: Kernel) -> String {
     s += &f("MEAN_SIGMA_FLAT", lumivol_core::transfer::MEAN_SIGMA_FLAT);
     s += &f("TAU_OPAQUE", shadow::TAU_OPAQUE);
     s += &f("DIFFUSE_STEP_FACTOR", shadow::DIFFUSE_STEP_FACTOR);
+    s += &f("SHADOW_STEP_GROWTH", shadow::SHADOW_STEP_GROWTH);
+    s += &f("SHADOW_STEP_TAU", shadow::SHADOW_STEP_TAU);
     s += &f("MS_GAIN", l2::MS_GAIN);
     s += &f("MS_GAIN_G", l2::MS_GAIN_G);
     s += &f("MS_INTERREFLECTION", l2::MS_INTERREFLECTION);
@@ -239,14 +241,17 @@ fn each_slot(volumes: usize, f: &dyn Fn(usize) -> String) -> String {
 }
 
 /// The loops over volumes every kernel needs, unrolled: the ray's interval through all
-/// boxes, its last exit and the summed extinction.
+/// boxes, its last exit, the summed extinction, the summed majorant and the majorant
+/// segment's length (twins in lumivol_core::traversal).
 fn traversal_loops(volumes: usize) -> String {
     let each = |f: &dyn Fn(usize) -> String| each_slot(volumes, f);
     format!(
         "// Generated for {volumes} volume(s): the loops over volumes, unrolled.\n\
          fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {{\n    var r = vec2f(BIG, -BIG);\n    var i: vec2f;\n{}    return r;\n}}\n\n\
          fn last_exit(origin: vec3f, dir: vec3f) -> f32 {{\n    var t = 0.0;\n    var i: vec2f;\n{}    return t;\n}}\n\n\
-         fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n",
+         fn extinction_at(x: vec3f) -> f32 {{\n    var sigma = 0.0;\n{}    return sigma;\n}}\n\n\
+         fn majorant_at(x: vec3f) -> f32 {{\n    var mu = 0.0;\n    var p: vec3f;\n{}    return mu;\n}}\n\n\
+         fn segment_length() -> f32 {{\n    var reach = BIG;\n{}    return 2.0 * reach;\n}}\n\n",
         each(&|k| format!(
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ r = vec2f(min(r.x, i.x), max(r.y, i.y)); }}\n"
         )),
@@ -254,6 +259,10 @@ fn traversal_loops(volumes: usize) -> String {
             "    i = ray_box_{k}(origin, dir);\n    if i.x < i.y {{ t = max(t, i.y); }}\n"
         )),
         each(&|k| format!("    sigma += volume_extinction_{k}(x);\n")),
+        each(&|k| format!(
+            "    p = to_index_{k}(x);\n    if !out_of_reach(volumes[{k}].dims, p) {{ mu += majorant_lookup_{k}(p); }}\n"
+        )),
+        each(&|k| format!("    reach = min(reach, volumes[{k}].reach_mm);\n")),
     )
 }
 
@@ -323,7 +332,7 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {{
             break;
         }}
         s = next;
-        h = min(2.0 * h, select(ds, DIFFUSE_STEP_FACTOR * ds, tau >= TAU_OPAQUE));
+        h = longer_step(x, dir, s, min(2.0 * h, select(ds, DIFFUSE_STEP_FACTOR * ds, tau >= TAU_OPAQUE)));
     }}
     return tau;
 }}
@@ -332,20 +341,13 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {{
 }
 
 /// The path tracer's loops over `volumes` slots, unrolled (twins in lumivol_core::path):
-/// the summed majorant, the majorant segment's length, the volume picked by its share
-/// of the extinction and the sample of the picked one.
+/// the volume picked by its share of the extinction and the sample of the picked one.
 fn path_loops(volumes: usize) -> String {
     let each = |f: &dyn Fn(usize) -> String| each_slot(volumes, f);
     format!(
-        "{}fn majorant_at(x: vec3f) -> f32 {{\n    var mu = 0.0;\n    var p: vec3f;\n{}    return mu;\n}}\n\n\
-         fn segment_length() -> f32 {{\n    var reach = BIG;\n{}    return 2.0 * reach;\n}}\n\n\
-         fn pick_volume(x: vec3f, rng: ptr<function, Rng>) -> i32 {{\n    var sigmas: array<f32, MAX_VOLUMES>;\n    var total = 0.0;\n{}    if total <= 0.0 {{\n        return -1;\n    }}\n    var u = next_f32(rng) * total;\n    var last = -1;\n    for (var i = 0; i < {volumes}; i++) {{\n        if sigmas[i] > 0.0 {{\n            last = i;\n        }}\n        if u < sigmas[i] {{\n            return i;\n        }}\n        u -= sigmas[i];\n    }}\n    // Rounding left u past the sum: the last volume with matter.\n    return last;\n}}\n\n\
+        "{}fn pick_volume(x: vec3f, rng: ptr<function, Rng>) -> i32 {{\n    var sigmas: array<f32, MAX_VOLUMES>;\n    var total = 0.0;\n{}    if total <= 0.0 {{\n        return -1;\n    }}\n    var u = next_f32(rng) * total;\n    var last = -1;\n    for (var i = 0; i < {volumes}; i++) {{\n        if sigmas[i] > 0.0 {{\n            last = i;\n        }}\n        if u < sigmas[i] {{\n            return i;\n        }}\n        u -= sigmas[i];\n    }}\n    // Rounding left u past the sum: the last volume with matter.\n    return last;\n}}\n\n\
          fn sample_picked(slot: i32, x: vec3f) -> VolumeSample {{\n    var vs: VolumeSample;\n    vs.valid = false;\n    switch slot {{\n{}        default {{}}\n    }}\n    return vs;\n}}\n",
         traversal_loops(volumes),
-        each(&|k| format!(
-            "    p = to_index_{k}(x);\n    if !out_of_reach(volumes[{k}].dims, p) {{ mu += majorant_lookup_{k}(p); }}\n"
-        )),
-        each(&|k| format!("    reach = min(reach, volumes[{k}].reach_mm);\n")),
         each(&|k| format!(
             "    sigmas[{k}] = volume_extinction_{k}(x);\n    total += sigmas[{k}];\n"
         )),
