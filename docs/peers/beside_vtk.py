@@ -56,7 +56,7 @@ def parse_args():
     a = p.parse_args()
     w, _, h = a.size.partition("x")
     if not (w.isdigit() and h.isdigit() and int(w) > 0 and int(h) > 0):
-        p.error(f"--size: {a.size!r} is not WxH")
+        p.error(f"--size: {a.size!r} is not WxH with W, H ≥ 1")
     if not (a.step > 0 and a.step < 1e3) or a.frames < 1 or a.warmup < 0:
         p.error("--step must be in (0, 1000) mm, --frames ≥ 1, --warmup ≥ 0")
     for what, path in [("--vtk-python", a.vtk_python), ("--vtk-bench", a.vtk_bench),
