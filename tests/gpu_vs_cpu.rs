@@ -410,7 +410,8 @@ fn long_shadow_rays_gpu_equals_cpu() {
 
 /// A frame is split into dispatches that each stay inside llvmpipe's loop budget, so
 /// even a translucent scene at a fine shadow step renders whole. Where one sample's
-/// shadow ray alone passes the budget (here up to a million shadow sub-steps), no split helps:
+/// shadow ray alone passes the budget (here shadow steps of a millionth of the diagonal,
+/// which far steps grow to at most 4 of: hundreds of thousands per ray), no split helps:
 /// the frame is an error that says so, not a silently wrong image. Steps that would make
 /// a ray take over a million samples are refused when the scene is set.
 #[test]
