@@ -9,11 +9,12 @@ fn shadowed_light(x: vec3f, sigma: f32, tau_stop: f32) -> LightSample {
     return LightSample(transmittance(tau), tau, around.openness, around.open_dir, vec3f(0.0));
 }
 
-// The shadow ray's next step from s mm: h, or up to SHADOW_STEP_GROWTH·s (at most
-// DIFFUSE_STEP_FACTOR shadow steps) far from the start, where the extinction bound at
-// the longer step's midpoint allows SHADOW_STEP_TAU. Twin: shadow::longer_step.
-fn longer_step(x: vec3f, dir: vec3f, s: f32, h: f32) -> f32 {
-    let grow = min(min(SHADOW_STEP_GROWTH * s, DIFFUSE_STEP_FACTOR * scene.shadow_step_mm), segment_length());
+// The shadow ray's next step from s mm: h, or up to SHADOW_STEP_GROWTH·s (at most cap:
+// DIFFUSE_STEP_FACTOR shadow steps and the majorant segment) far from the start, where
+// the extinction bound at the longer step's midpoint allows SHADOW_STEP_TAU.
+// Twin: shadow::longer_step.
+fn longer_step(x: vec3f, dir: vec3f, s: f32, h: f32, cap: f32) -> f32 {
+    let grow = min(SHADOW_STEP_GROWTH * s, cap);
     if grow <= h {
         return h;
     }

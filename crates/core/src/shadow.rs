@@ -115,6 +115,8 @@ pub fn shadow_depth(
     } else {
         ds
     };
+    // The longest a grown step may be: fixed for the scene, so found once per ray.
+    let grow_cap = (DIFFUSE_STEP_FACTOR * ds).min(segment_length(scene));
     let (mut s, mut tau) = (0.0f32, 0.0f32);
     while s < t_exit {
         let len = h.min(t_exit - s);
@@ -141,7 +143,7 @@ pub fn shadow_depth(
         } else {
             ds
         };
-        h = longer_step(scene, &ray, s, (2.0 * h).min(most));
+        h = longer_step(scene, &ray, s, (2.0 * h).min(most), grow_cap);
     }
     tau
 }
@@ -156,16 +158,13 @@ pub const SHADOW_STEP_GROWTH: f32 = 0.1;
 pub const SHADOW_STEP_TAU: f32 = 0.25;
 
 /// The shadow ray's next step from `s` mm: `h` (the shadow step's rule), or longer far
-/// from the start, up to `SHADOW_STEP_GROWTH·s`, the majorant segment (over which the
-/// bound holds) and `SHADOW_STEP_TAU/μ`, with `μ` the summed extinction bound at the
-/// longer step's midpoint: so a step that may hold dense matter is never lengthened, and
-/// no step is longer than [`DIFFUSE_STEP_FACTOR`] shadow steps (so a finer shadow step
-/// still refines the whole ray, and its depth converges as the step shrinks).
-fn longer_step(scene: &PreparedScene, ray: &Ray, s: f32, h: f32) -> f32 {
-    let ds = scene.settings.shadow_step_mm;
-    let grow = (SHADOW_STEP_GROWTH * s)
-        .min(DIFFUSE_STEP_FACTOR * ds)
-        .min(segment_length(scene));
+/// from the start, up to `SHADOW_STEP_GROWTH·s`, `cap` and `SHADOW_STEP_TAU/μ`, with `μ`
+/// the summed extinction bound at the longer step's midpoint: so a step that may hold
+/// dense matter is never lengthened. `cap` is the shorter of [`DIFFUSE_STEP_FACTOR`]
+/// shadow steps (so a finer shadow step still refines the whole ray, and its depth
+/// converges as the step shrinks) and the majorant segment, over which the bound holds.
+fn longer_step(scene: &PreparedScene, ray: &Ray, s: f32, h: f32, cap: f32) -> f32 {
+    let grow = (SHADOW_STEP_GROWTH * s).min(cap);
     if grow <= h {
         return h;
     }

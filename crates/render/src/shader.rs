@@ -313,6 +313,8 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {{
     if sigma_start > 0.0 {{
         h = min(SHADOW_START_TAU / sigma_start, ds);
     }}
+    // The longest a grown step may be: fixed for the scene, so found once per ray.
+    let grow_cap = min(DIFFUSE_STEP_FACTOR * ds, segment_length());
     var s = 0.0;
     var tau = 0.0;
     while s < t_exit {{
@@ -332,7 +334,7 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {{
             break;
         }}
         s = next;
-        h = longer_step(x, dir, s, min(2.0 * h, select(ds, DIFFUSE_STEP_FACTOR * ds, tau >= TAU_OPAQUE)));
+        h = longer_step(x, dir, s, min(2.0 * h, select(ds, DIFFUSE_STEP_FACTOR * ds, tau >= TAU_OPAQUE)), grow_cap);
     }}
     return tau;
 }}
