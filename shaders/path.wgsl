@@ -13,6 +13,7 @@
 #import phase
 #import shading
 #import camera
+#import pool
 #import volume
 #import prepared
 #import clip

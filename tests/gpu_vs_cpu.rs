@@ -238,8 +238,9 @@ fn display_targets_match_the_cpu_tone_map() {
     );
 }
 
-/// Refusals that name the limit: a volume over max_texture_dimension_3d (checked before
-/// any upload) and more volumes than there are slots. The renderer keeps its scene.
+/// Refusals that name the limit: a brick pool over the renderer's memory budget
+/// (checked before any upload) and more volumes than there are slots. The renderer
+/// keeps its scene.
 #[test]
 fn over_the_limits_is_a_clear_error() {
     let ctx = context();
@@ -247,26 +248,21 @@ fn over_the_limits_is_a_clear_error() {
     let pair = demo_scene("pair").unwrap();
     renderer.set_scene(&pair).unwrap();
     let before = renderer.render_image(Method::Phong, 16, 8).unwrap();
-    let limit = ctx.device.limits().max_texture_dimension_3d;
-    let n = limit + 1;
-    let long = VolumeData::new(
-        "long",
-        [n, 1, 1],
-        Voxels::U8(vec![1; n as usize]),
-        Mat4::IDENTITY,
-    )
-    .unwrap();
-    // The first volumes are already uploaded; the last is refused.
+    let held = renderer.gpu_bytes();
+    let budget = renderer.volume_bytes() + (1 << 20);
+    renderer.set_memory_budget(budget);
+    // A 64³ f32 volume of no constant brick needs 8 slots of 33³ texels: 1.1 MB more.
     let mut big = pair.clone();
     big.volumes.push(SceneVolume::new(
-        Arc::new(long),
+        Arc::new(marschner_lobb_volume(64, 1.0)),
         TransferFunction::preset("opaque").unwrap(),
     ));
     let e = renderer.set_scene(&big).unwrap_err().to_string();
     assert!(
-        e.contains("max_texture_dimension_3d") && e.contains(&limit.to_string()),
+        e.contains("over the budget") && e.contains(&budget.to_string()),
         "{e}"
     );
+    assert_eq!(renderer.gpu_bytes(), held);
 
     let ml = Arc::new(marschner_lobb_volume(8, 1.0));
     let nine = (0..9)
@@ -279,6 +275,64 @@ fn over_the_limits_is_a_clear_error() {
     assert!(e.contains("at most 8"), "{e}");
     // The previous scene is untouched.
     assert_eq!(renderer.render_image(Method::Phong, 16, 8).unwrap(), before);
+}
+
+/// A volume longer than the device's 3-D texture limit (64 × 64 × (limit + 4): 4100
+/// voxels on lavapipe, whose limit is 4096) renders, because the brick pool addresses
+/// it by brick; GPU = CPU for a local and a shadowed method, seen near its top end,
+/// where the voxels past the limit are. Its field is a column of balls along z in air,
+/// so most of its 2 × 2 × 129 bricks are constant and take no slot.
+#[test]
+fn a_volume_beyond_the_texture_limit_renders_like_the_cpu() {
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let limit = ctx.device.limits().max_texture_dimension_3d;
+    let dims = [64, 64, limit + 4];
+    let mut v = Vec::with_capacity(dims.iter().map(|&d| d as usize).product());
+    for z in 0..dims[2] {
+        // A ball of radius 30 every 256 voxels, and one across the limit, each falling
+        // off from its centre.
+        let dz = ((z % 256) as f32 - 128.0)
+            .abs()
+            .min((z as f32 - limit as f32).abs());
+        for y in 0..64 {
+            for x in 0..64 {
+                let r = Vec3::new(x as f32 - 31.5, y as f32 - 31.5, dz).length();
+                v.push((255.0 * (1.0 - r / 30.0)).clamp(0.0, 255.0) as u8);
+            }
+        }
+    }
+    let data = VolumeData::new("tall", dims, Voxels::U8(v), Mat4::IDENTITY).unwrap();
+    let mut sv = SceneVolume::new(Arc::new(data), TransferFunction::preset("opaque").unwrap());
+    sv.window = [0.0, 255.0];
+    let mut scene = Scene::with_auto_camera(vec![sv]);
+    // Close to the ball across the limit: 80 mm of the image's height.
+    scene.camera = lumivol_core::Camera::looking_at(
+        Vec3::new(32.0, 32.0, limit as f32 - 20.0),
+        Vec3::new(1.0, 0.4, -0.2),
+        150.0,
+        30.0,
+    );
+    renderer.set_scene(&scene).unwrap();
+    let (stored, total) = renderer.pool_bricks();
+    assert_eq!(total, 2 * 2 * (limit + 4).div_ceil(32));
+    assert!(stored < total / 2, "{stored} of {total} bricks stored");
+    let prepared = PreparedScene::new(&scene);
+    for m in [Method::Phong, Method::L1] {
+        let gpu = renderer.render_image(m, 96, 64).unwrap();
+        let cpu = render(&prepared, m, 96, 64, &|_| {});
+        let c = compare(&gpu, &cpu, true).unwrap();
+        println!("tall / {}: {c:?}", m.name());
+        if let Ok(dir) = std::env::var("TALL_PNG") {
+            gpu.save(&std::path::Path::new(&dir).join(format!("tall-{}.png", m.name())))
+                .unwrap();
+        }
+        assert!(
+            c.rel_rmse < REL_RMSE && c.max_abs < MAX_ABS && c.pixels > 500,
+            "{}: {c:?}",
+            m.name()
+        );
+    }
 }
 
 #[path = "support/random_scene.rs"]

@@ -1,7 +1,7 @@
 // The scene as the kernels see it: one uniform block of scene-wide values, a fixed
-// array of MAX_VOLUMES volume records, the baked transfer functions and majorant grids
-// in storage buffers, and one 3-D texture binding per volume slot (lavapipe has no
-// texture binding arrays, so the slots are fixed and unused ones hold a 1-voxel dummy).
+// array of MAX_VOLUMES volume records, the baked transfer functions, majorant grids and
+// page tables in storage buffers, and one 3-D atlas texture that holds every volume's
+// bricks (lumivol_core::pool).
 // Also the small types every kernel shares.
 // Layouts match `lumivol_render::gpu_types` byte for byte.
 
@@ -72,9 +72,16 @@ struct Volume {
     reach_mm: f32,
     // The index box holding its matter: the grid's cells, or the part its crop keeps.
     box_lo: vec3f,
-    _pad_lo: f32,
+    // Where its page table starts in `pages`.
+    page_offset: u32,
     box_hi: vec3f,
     _pad_hi: f32,
+    // Its brick grid in the pool (lumivol_core::pool::pool_bricks).
+    pool_bricks: vec3u,
+    _pad_pool: u32,
+    // 1 / the atlas's size in texels.
+    pool_inv_size: vec3f,
+    _pad_inv: f32,
 }
 
 @group(0) @binding(0) var<uniform> scene: Scene;
@@ -87,14 +94,13 @@ struct Volume {
 @group(0) @binding(3) var<storage, read> lut_sigma: array<vec4f>;
 @group(0) @binding(4) var<storage, read> majorants: array<f32>;
 @group(0) @binding(5) var volume_sampler: sampler;
-@group(0) @binding(6) var vol0: texture_3d<f32>;
-@group(0) @binding(7) var vol1: texture_3d<f32>;
-@group(0) @binding(8) var vol2: texture_3d<f32>;
-@group(0) @binding(9) var vol3: texture_3d<f32>;
-@group(0) @binding(10) var vol4: texture_3d<f32>;
-@group(0) @binding(11) var vol5: texture_3d<f32>;
-@group(0) @binding(12) var vol6: texture_3d<f32>;
-@group(0) @binding(13) var vol7: texture_3d<f32>;
+// Every visible volume's non-constant bricks (lumivol_core::pool), in one atlas.
+@group(0) @binding(6) var pool: texture_3d<f32>;
+// Per volume, per brick (x fastest, from volumes[].page_offset): xyz the atlas texel
+// coordinate of index point (0, 0, 0) as the brick's slot places it, plus half a texel,
+// so that a point q in the brick samples at (q + xyz) · pool_inv_size
+// (lumivol_render::gpu_types::page_entry).
+@group(0) @binding(7) var<storage, read> pages: array<vec4f>;
 @group(0) @binding(14) var output: texture_storage_2d<OUTPUT_FORMAT, write>;
 // How many of the frame's rays a driver cut short: llvmpipe (lavapipe) ends every loop
 // of an invocation once their iterations together pass 65535, silently, so the renderer
@@ -135,6 +141,14 @@ struct PathSum {
 }
 
 @group(0) @binding(17) var<storage, read_write> path_sums: array<PathSum>;
+
+// A point's page: its brick's atlas offset, the point clamped to the voxel centres, and
+// its place in the brick (index units). Twin: what lumivol_core::pool::page_of returns.
+struct PageHit {
+    offset: vec3f,
+    q: vec3f,
+    cell: vec3f,
+}
 
 // A transfer-function lookup. Twin: lumivol_core::transfer::Material.
 struct Material {

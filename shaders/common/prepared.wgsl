@@ -16,6 +16,11 @@ fn sample_s_SLOT(p: vec3f) -> f32 {
     return clamp(fetch_SLOT(p) * volumes[SLOT].tex_scale + volumes[SLOT].tex_offset, 0.0, 1.0);
 }
 
+// sample_s at p through the page of a nearby point's hit c (a gradient's taps).
+fn sample_s_near_SLOT(c: PageHit, p: vec3f) -> f32 {
+    return clamp(sample_pool_near(SLOTu, c, p) * volumes[SLOT].tex_scale + volumes[SLOT].tex_offset, 0.0, 1.0);
+}
+
 // The windowed value before the window's clamp. Twin: PreparedVolume::sample_s_unclamped.
 fn sample_s_unclamped_SLOT(p: vec3f) -> f32 {
     return fetch_SLOT(p) * volumes[SLOT].tex_scale + volumes[SLOT].tex_offset;

@@ -7,7 +7,7 @@ use clap::Args;
 use lumivol_core::march::{Method, render};
 use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::prepared::PreparedScene;
-use lumivol_render::{GpuContext, Renderer, TimeSource};
+use lumivol_render::{GpuContext, OutputFormat, Renderer, TimeSource};
 use serde_json::json;
 
 use crate::inputs::SceneArgs;
@@ -110,6 +110,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let prepared = PreparedScene::new(&scene);
 
     for method in methods {
+        // The first frame's pipeline build (a march on the GPU only).
+        let mut pipeline_ms = None;
         let (times, source, adapter) = match (&mut gpu, method) {
             (Some((ctx, r)), None) => {
                 let t = r.time_path_frames(w, h, args.warmup, args.frames)?;
@@ -126,6 +128,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 (t, "wall", format!("cpu ({} threads)", rayon_threads()))
             }
             (Some((ctx, r)), Some(method)) => {
+                pipeline_ms = Some(r.prepare(method, OutputFormat::Rgba32Float)?);
                 let (t, s) = r.time_frames(method, w, h, args.warmup, args.frames)?;
                 (
                     t,
@@ -165,7 +168,15 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 "view_update_ms": updates.map(|u| round(u.0)),
                 "gpu_bytes": gpu.as_ref().map(|(_, r)| r.gpu_bytes()),
                 "voxel_bytes": voxel_bytes,
+                // The brick pool: its atlas, page tables, the loaded bytes of the bricks
+                // it stores, and its bricks stored / in all.
+                "atlas_bytes": gpu.as_ref().map(|(_, r)| r.volume_bytes()),
+                "page_bytes": gpu.as_ref().map(|(_, r)| r.page_bytes()),
+                "stored_voxel_bytes": gpu.as_ref().map(|(_, r)| r.stored_voxel_bytes()),
+                "bricks_stored": gpu.as_ref().map(|(_, r)| r.pool_bricks().0),
+                "bricks": gpu.as_ref().map(|(_, r)| r.pool_bricks().1),
                 "content_update_ms": updates.map(|u| round(u.1)),
+                "pipeline_ms": pipeline_ms.map(round),
             })
         );
     }

@@ -43,6 +43,7 @@ pub mod nrrd_io;
 pub mod path;
 pub mod phase;
 pub mod phong;
+pub mod pool;
 pub mod prepared;
 pub mod progress;
 #[cfg(feature = "io")]

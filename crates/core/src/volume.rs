@@ -11,8 +11,8 @@ use glam::{Mat3, Mat4, Vec3};
 
 use crate::error::{Error, Result};
 
-/// The largest number of voxels accepted along one axis. Larger grids need bricking,
-/// which this version does not do; the GPU's own limit may be lower still.
+/// The largest number of voxels accepted along one axis. The GPU holds volumes by
+/// brick (the `pool` module), so its 3-D texture limit bounds the atlas, not this.
 pub const MAX_DIM: u32 = 16_384;
 /// The largest total number of voxels accepted (2³²−1, the largest index the kernels
 /// can address); checked before anything is allocated.

@@ -15,15 +15,29 @@ pub enum RenderError {
     /// A feature the scene needs is missing on this device.
     #[error("the GPU device lacks {feature}, needed {why}")]
     MissingFeature { feature: &'static str, why: String },
-    /// A volume exceeds the device's 3-D texture size.
+    /// The visible volumes have more non-constant bricks than an atlas within the
+    /// device's 3-D texture size holds.
     #[error(
-        "volume {name:?} has dims {dims:?}, over this device's max_texture_dimension_3d of \
-         {limit}; bricking of large volumes is not supported yet, so downsample it"
+        "volumes {volumes} have {bricks} non-constant bricks of 32³ voxels, more than the \
+         {capacity} an atlas within this device's max_texture_dimension_3d of {limit} holds; \
+         downsample or crop them"
     )]
-    VolumeTooLarge {
-        name: String,
-        dims: [u32; 3],
+    PoolTooLarge {
+        volumes: String,
+        bricks: u64,
+        capacity: u64,
         limit: u32,
+    },
+    /// The brick pool would take more GPU memory than the renderer's budget.
+    #[error(
+        "volumes {volumes} need {bytes} bytes of GPU memory for their bricks and page \
+         tables, over the budget of {budget} bytes (Renderer::set_memory_budget); raise \
+         the budget if the device has the memory, or downsample them"
+    )]
+    OverBudget {
+        volumes: String,
+        bytes: u64,
+        budget: u64,
     },
     /// More visible volumes than the kernels have slots.
     #[error("{count} visible volumes; the GPU renderer takes at most {max} at once")]

@@ -6,11 +6,24 @@ use lumivol_core::Scene;
 use lumivol_core::clip::{ClipPlane, MAX_CLIP_PLANES};
 use lumivol_core::display::ToneMap;
 use lumivol_core::l2_paper::scatter_pattern;
+use lumivol_core::pool::{POOL_BRICK, Page};
 use lumivol_core::prepared::PreparedVolume;
 use lumivol_core::transfer::LUT_SIZE;
 
-/// Volume slots per frame: one texture binding each (lavapipe has no binding arrays).
+/// Volume slots per frame. Every slot reads the one brick-pool atlas, but each volume
+/// count is still its own specialised pipeline (see `shaders/common/volume.wgsl`), and
+/// the uniform array of volume records is this long.
 pub const MAX_VOLUMES: usize = 8;
+
+/// The page-table entry (`pages` in bindings.wgsl) of brick `brick` at `page`: xyz
+/// the atlas texel coordinate of index point (0, 0, 0) as the brick's slot places it,
+/// plus half a texel, so that a point `q` of the brick samples at
+/// `(q + entry) / atlas size`. Integers and halves: exact in f32.
+pub fn page_entry(page: Page, brick: [u32; 3]) -> [f32; 4] {
+    let o = page.slot();
+    let f = |a: usize| (o[a] as f64 - (brick[a] * POOL_BRICK) as f64 + 0.5) as f32;
+    [f(0), f(1), f(2), 0.0]
+}
 
 /// Scene-wide values: camera, light, quality settings and the scatter pattern.
 #[repr(C)]
@@ -85,10 +98,28 @@ pub struct VolumeUniform {
     pub reach_mm: f32,
     /// The index box holding its matter ([`PreparedVolume::box_lo`]).
     pub box_lo: [f32; 3],
-    pub _pad_lo: f32,
+    /// Where its page table starts in the pages buffer.
+    pub page_offset: u32,
     /// See `box_lo`.
     pub box_hi: [f32; 3],
     pub _pad_hi: f32,
+    /// Its brick grid in the pool ([`lumivol_core::pool::pool_bricks`]).
+    pub pool_bricks: [u32; 3],
+    pub _pad_pool: u32,
+    /// 1 / the atlas's size in texels.
+    pub pool_inv_size: [f32; 3],
+    pub _pad_inv: f32,
+}
+
+/// Where a volume's voxels sit in the brick pool: its page table's start and the atlas's size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoolPlace {
+    /// The first entry of its page table in the pages buffer.
+    pub page_offset: u32,
+    /// Its brick grid.
+    pub bricks: [u32; 3],
+    /// The atlas's size in texels.
+    pub atlas: [u32; 3],
 }
 
 /// How a texture's texel value maps back to the physical value: `texel · a + b`
@@ -169,9 +200,16 @@ fn clip_planes(planes: &[ClipPlane]) -> [[f32; 4]; MAX_CLIP_PLANES] {
 }
 
 impl VolumeUniform {
-    /// The record of volume `vol` in slot `slot`, whose texture maps by `texel` and
-    /// whose majorant grid starts at `majorant_offset` in the shared buffer.
-    pub fn new(vol: &PreparedVolume, slot: usize, texel: TexelMap, majorant_offset: u32) -> Self {
+    /// The record of volume `vol` in slot `slot`, whose pool texels map by `texel`,
+    /// whose majorant grid starts at `majorant_offset` in the shared buffer and whose
+    /// bricks are at `pool`.
+    pub fn new(
+        vol: &PreparedVolume,
+        slot: usize,
+        texel: TexelMap,
+        majorant_offset: u32,
+        pool: PoolPlace,
+    ) -> Self {
         let g = vol.gradient_to_world;
         let d = vol.data.dims;
         // physical = (texel·a + b)·value_scale + value_offset; s = (physical − lo)·inv_w.
@@ -195,9 +233,13 @@ impl VolumeUniform {
             bricks: vol.majorant.bricks,
             reach_mm: vol.majorant.reach_mm,
             box_lo: vol.box_lo.to_array(),
-            _pad_lo: 0.0,
+            page_offset: pool.page_offset,
             box_hi: vol.box_hi.to_array(),
             _pad_hi: 0.0,
+            pool_bricks: pool.bricks,
+            _pad_pool: 0,
+            pool_inv_size: pool.atlas.map(|s| 1.0 / s as f32),
+            _pad_inv: 0.0,
         }
     }
 }
@@ -264,7 +306,8 @@ mod tests {
             "Volume",
             size_of::<VolumeUniform>(),
             offsets!(VolumeUniform: index_from_world, gradient_to_world, dims, density,
-                tex_scale, tex_offset, majorant_offset, lut_offset, bricks, reach_mm, box_lo, box_hi),
+                tex_scale, tex_offset, majorant_offset, lut_offset, bricks, reach_mm, box_lo,
+                page_offset, box_hi, pool_bricks, pool_inv_size),
         );
         let (span, _) = wgsl_struct("MarchState");
         assert_eq!(span as u64, crate::renderer::MARCH_STATE_BYTES);

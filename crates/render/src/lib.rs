@@ -20,7 +20,7 @@ mod volumes;
 pub use context::{GpuContext, device_features, device_limits};
 pub use error::RenderError;
 pub use readback::read_texture;
-pub use renderer::{FrameTimer, RenderTarget, Renderer, TimeSource};
+pub use renderer::{DEFAULT_MEMORY_BUDGET, FrameTimer, RenderTarget, Renderer, TimeSource};
 pub use shader::OutputFormat;
 
 /// The scene model and CPU reference this renderer mirrors, re-exported so that an

@@ -17,10 +17,14 @@ use crate::gpu_types::{MAX_VOLUMES, SceneUniform, VolumeUniform};
 use crate::passes::{MAX_PASSES, MarchBounds, loop_budget};
 use crate::readback::{map_read, read_texture};
 use crate::shader::{Kernel, OutputFormat, compose};
-use crate::volumes::{VolumeTexture, dummy, upload};
+use crate::volumes::Pool;
 
 /// Pixels per workgroup side (the kernels' `@workgroup_size(8, 8)`).
 const WORKGROUP: u32 = 8;
+
+/// The brick pool's default memory budget: 4 GiB, which the GPUs lumivol is tested on
+/// (lavapipe, datacentre cards) hold; wgpu reports no device memory to size it by.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 4 << 30;
 
 /// The GPU buffers of one scene: everything but the voxels is small (LUTs of
 /// 256 entries and majorant grids of one value per 8³ voxels).
@@ -120,7 +124,6 @@ pub struct Renderer {
     layouts: HashMap<OutputFormat, (wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
     pipelines: HashMap<(Kernel, OutputFormat, usize), wgpu::ComputePipeline>,
     sampler: wgpu::Sampler,
-    dummy: wgpu::TextureView,
     /// The last frame's count of rays a driver cut short (`cut_rays` in bindings.wgsl).
     cut_rays: wgpu::Buffer,
     /// Each pixel's march between dispatches (`march_states`), grown as frames of
@@ -134,7 +137,10 @@ pub struct Renderer {
     path: Option<Accumulation>,
     /// The driver's loop budget per invocation, if it has one (see [`crate::passes`]).
     loop_budget: Option<u64>,
-    textures: Vec<VolumeTexture>,
+    /// The visible volumes' bricks (`None` before the first scene).
+    pool: Option<Pool>,
+    /// The most bytes the brick pool may take ([`Renderer::set_memory_budget`]).
+    memory_budget: u64,
     /// Whether u8 volumes go up as r16unorm, because this device's r8unorm filter
     /// rounds its blends (see [`crate::filter_probe`]).
     widen_u8: bool,
@@ -209,7 +215,6 @@ impl Renderer {
         });
         Renderer {
             widen_u8: crate::filter_probe::widen_u8(device, queue, &sampler),
-            dummy: dummy(device, queue),
             cut_rays,
             march_states: march_states(device, 1),
             path_sums: path_sums(device, 1),
@@ -220,7 +225,8 @@ impl Renderer {
             layouts: HashMap::new(),
             pipelines: HashMap::new(),
             sampler,
-            textures: Vec::new(),
+            pool: None,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
             buffers: None,
             content: Vec::new(),
         }
@@ -278,23 +284,26 @@ impl Renderer {
                 max: MAX_VOLUMES,
             });
         }
-        // Build the new set aside, so that a refused volume leaves the current scene whole.
-        let mut textures = Vec::with_capacity(visible.len());
-        for data in &visible {
-            let cached = self.textures.iter().find(|t| Arc::ptr_eq(&t.source, data));
-            textures.push(match cached {
-                Some(t) => t.clone(),
-                None => upload(&self.device, &self.queue, data, self.widen_u8)?,
-            });
+        // Build the new pool aside, so that a refused one leaves the current scene whole.
+        if !self.pool.as_ref().is_some_and(|p| p.holds(&visible)) {
+            let pool = crate::volumes::build(
+                &self.device,
+                &self.queue,
+                &visible,
+                self.widen_u8,
+                self.memory_budget,
+            )?;
+            self.pool = Some(pool);
         }
-        self.textures = textures;
+        let pool = self.pool.as_ref().expect("built above");
         let prepared = PreparedScene::new(scene);
         let mut vols = [<VolumeUniform as bytemuck::Zeroable>::zeroed(); MAX_VOLUMES];
         let mut lut = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
         let mut lut_sigma = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
         let mut majorants: Vec<f32> = Vec::new();
-        for (slot, (vol, tex)) in prepared.volumes.iter().zip(&self.textures).enumerate() {
-            vols[slot] = VolumeUniform::new(vol, slot, tex.texel, majorants.len() as u32);
+        for (slot, vol) in prepared.volumes.iter().enumerate() {
+            let (texel, place) = (pool.texels[slot], pool.places[slot]);
+            vols[slot] = VolumeUniform::new(vol, slot, texel, majorants.len() as u32, place);
             lut.extend_from_slice(&vol.lut.albedo_sigma);
             // (C_i, σ_i, σ_i+1, β_i) per entry: bindings.wgsl `lut_sigma`.
             let e = &vol.lut.albedo_sigma;
@@ -345,9 +354,36 @@ impl Renderer {
         Ok(())
     }
 
-    /// GPU memory held for the current scene's voxels, in bytes.
+    /// GPU memory held for the current scene's voxels, in bytes: the brick pool's
+    /// atlas (its page tables are counted in [`Renderer::gpu_bytes`]).
     pub fn volume_bytes(&self) -> u64 {
-        self.textures.iter().map(|t| t.bytes).sum()
+        self.pool.as_ref().map_or(0, |p| p.atlas_bytes)
+    }
+
+    /// The current scene's bricks that take an atlas slot, and its bricks in all
+    /// (a brick whose voxels all hold one value is kept in its page alone).
+    pub fn pool_bricks(&self) -> (u32, u32) {
+        self.pool
+            .as_ref()
+            .map_or((0, 0), |p| (p.stored_bricks, p.total_bricks))
+    }
+
+    /// The bytes, as loaded, of the current scene's voxels in bricks that take an atlas
+    /// slot: what the atlas holds, before its aprons, its format and its free slots.
+    pub fn stored_voxel_bytes(&self) -> u64 {
+        self.pool.as_ref().map_or(0, |p| p.stored_voxel_bytes)
+    }
+
+    /// Bytes of the current scene's page tables.
+    pub fn page_bytes(&self) -> u64 {
+        self.pool.as_ref().map_or(0, |p| p.pages.size())
+    }
+
+    /// Sets the most GPU memory (bytes) the brick pool of a scene may take, atlas and
+    /// page tables; [`Renderer::set_scene`] refuses a scene over it with
+    /// [`RenderError::OverBudget`]. The default is [`DEFAULT_MEMORY_BUDGET`].
+    pub fn set_memory_budget(&mut self, bytes: u64) {
+        self.memory_budget = bytes;
     }
 
     /// All GPU memory the renderer holds for the current scene and the largest frame
@@ -361,7 +397,9 @@ impl Renderer {
                 .map(|x| x.size())
                 .sum()
         });
+        let pages = self.page_bytes();
         self.volume_bytes()
+            + pages
             + buffers
             + self.march_states.size()
             + self.path_sums.size()
@@ -664,7 +702,7 @@ impl Renderer {
         }
         self.queue
             .write_buffer(&b.scene, 0, bytemuck::bytes_of(&uniform));
-        let count = self.textures.len();
+        let count = b.uniform.volume_count as usize;
         let pipeline = self.pipeline(kernel, out, count).clone();
         let (layout, _) = &self.layouts[&out];
         let b = self.buffers.as_ref().expect("checked above");
@@ -676,17 +714,9 @@ impl Renderer {
             entry(4, b.majorants.as_entire_binding()),
             entry(5, wgpu::BindingResource::Sampler(&self.sampler)),
         ];
-        for slot in 0..MAX_VOLUMES {
-            let view = self
-                .textures
-                .get(slot)
-                .map(|t| &t.view)
-                .unwrap_or(&self.dummy);
-            entries.push(entry(
-                6 + slot as u32,
-                wgpu::BindingResource::TextureView(view),
-            ));
-        }
+        let pool = self.pool.as_ref().expect("set with the buffers");
+        entries.push(entry(6, wgpu::BindingResource::TextureView(&pool.view)));
+        entries.push(entry(7, pool.pages.as_entire_binding()));
         entries.push(entry(14, wgpu::BindingResource::TextureView(view)));
         entries.push(entry(15, self.cut_rays.as_entire_binding()));
         entries.push(entry(16, self.march_states.as_entire_binding()));
@@ -869,6 +899,29 @@ impl Renderer {
         map_read(&self.device, buffer)
     }
 
+    /// Builds `method`'s pipeline writing `out` for the current scene's volume count, if
+    /// it is not built yet, and returns the wall milliseconds that took (0 when it was):
+    /// the first frame's compile, which every later frame of that volume count skips.
+    pub fn prepare(&mut self, method: Method, out: OutputFormat) -> Result<f64, RenderError> {
+        let count = self
+            .buffers
+            .as_ref()
+            .ok_or(RenderError::NoScene)?
+            .uniform
+            .volume_count;
+        let start = Instant::now();
+        let built = self
+            .pipelines
+            .contains_key(&(Kernel::March(method), out, count as usize));
+        self.pipeline(Kernel::March(method), out, count as usize);
+        self.wait()?;
+        Ok(if built {
+            0.0
+        } else {
+            start.elapsed().as_secs_f64() * 1e3
+        })
+    }
+
     fn pipeline(
         &mut self,
         kernel: Kernel,
@@ -975,18 +1028,17 @@ pub(crate) fn layout_entries(out: OutputFormat) -> Vec<wgpu::BindGroupLayoutEntr
         ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
         count: None,
     });
-    for slot in 0..MAX_VOLUMES as u32 {
-        entries.push(wgpu::BindGroupLayoutEntry {
-            binding: 6 + slot,
-            visibility: vis,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D3,
-                multisampled: false,
-            },
-            count: None,
-        });
-    }
+    entries.push(wgpu::BindGroupLayoutEntry {
+        binding: 6,
+        visibility: vis,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D3,
+            multisampled: false,
+        },
+        count: None,
+    });
+    entries.push(buffer(7, read));
     entries.push(wgpu::BindGroupLayoutEntry {
         binding: 14,
         visibility: vis,

@@ -129,6 +129,7 @@ pub const COMMON_MODULES: &[&str] = &[
     "camera",
     "march",
     "shadow",
+    "pool",
     "volume",
     "prepared",
     "clip",
@@ -155,6 +156,7 @@ pub fn module_source(name: &str) -> Option<&'static str> {
         "camera" => include_str!("../../../shaders/common/camera.wgsl"),
         "march" => include_str!("../../../shaders/common/march.wgsl"),
         "shadow" => include_str!("../../../shaders/common/shadow.wgsl"),
+        "pool" => include_str!("../../../shaders/common/pool.wgsl"),
         "volume" => include_str!("../../../shaders/common/volume.wgsl"),
         "prepared" => include_str!("../../../shaders/common/prepared.wgsl"),
         "clip" => include_str!("../../../shaders/common/clip.wgsl"),
@@ -185,6 +187,7 @@ pub fn constants(kernel: Kernel) -> String {
         lumivol_core::settings::MAX_SCATTER_SAMPLES,
     );
     s += &f("BRICK", lumivol_core::majorant::BRICK as f32);
+    s += &f("POOL_BRICK", lumivol_core::pool::POOL_BRICK as f32);
     s += &f("GRADIENT_EPS", sample::GRADIENT_EPS);
     s += &f("THICK_STEP_TAU", march::THICK_STEP_TAU);
     s += &u("THICK_STEP_CELLS", march::THICK_STEP_CELLS as u32);
@@ -610,9 +613,17 @@ mod tests {
         ("camera_ray_dir", "camera::CameraFrame::ray"),
         (
             "fetch",
-            "volume::sample_trilinear (the texture unit filters)",
+            "volume::sample_trilinear, through pool::sample_pool",
         ),
         ("ray_box_index", "traversal::ray_box (its index-space half)"),
+        (
+            "sample_pool_near",
+            "pool::sample_pool (a gradient's taps read their centre's page)",
+        ),
+        (
+            "sample_s_near",
+            "PreparedVolume::sample_s (through sample_pool_near)",
+        ),
         (
             "sample_point",
             "march::gather and march::shade_step, unrolled per volume",
@@ -720,7 +731,7 @@ mod tests {
         assert_eq!(src.matches("fn inside_box(").count(), 1);
         let code = src.lines().filter(|l| !l.trim_start().starts_with("//"));
         assert!(src.contains("fn scatter_l2_2(") && !code.clone().any(|l| l.contains("SLOT")));
-        assert!(!src.contains("textureSampleLevel(vol3"));
+        assert_eq!(src.matches("textureSampleLevel(pool").count(), 2);
         assert!(
             !code
                 .clone()
