@@ -287,6 +287,11 @@ fn a_volume_beyond_the_texture_limit_renders_like_the_cpu() {
     let ctx = context();
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
     let limit = ctx.device.limits().max_texture_dimension_3d;
+    if limit + 4 > lumivol_core::volume::MAX_DIM {
+        // No volume may pass such a limit (16384 on NVIDIA): the loaders' own cap is lower.
+        eprintln!("skipped: this device's 3-D texture limit {limit} is at the voxel cap");
+        return;
+    }
     let dims = [64, 64, limit + 4];
     let mut v = Vec::with_capacity(dims.iter().map(|&d| d as usize).product());
     for z in 0..dims[2] {

@@ -35,7 +35,8 @@ fn sample_pool_near(slot: u32, c: PageHit, p: vec3f) -> f32 {
     let q = clamp(p, vec3f(0.0), volumes[slot].dims - 1.0);
     let cell = c.cell + (q - c.q);
     var offset = c.offset;
-    if any(cell < vec3f(0.0)) || any(cell > vec3f(POOL_BRICK)) {
+    // page_of's own cells end before 32; the same bound keeps the blend in the slot.
+    if any(cell < vec3f(0.0)) || any(cell >= vec3f(POOL_BRICK)) {
         offset = page_of(slot, q).offset;
     }
     return textureSampleLevel(pool, volume_sampler, (q + offset) * volumes[slot].pool_inv_size, 0.0).r;

@@ -15,7 +15,9 @@
 //! page table blends the same eight voxels with the same weights as
 //! [`crate::volume::sample_trilinear`] (tested below, to the bit). Because the atlas is
 //! addressed by brick, a volume may be longer than the GPU's 3-D texture limit along
-//! any axis; only the atlas is bounded by it.
+//! any axis (up to `volume::MAX_DIM`); only the atlas is bounded by the texture limit.
+
+use std::collections::HashMap;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -165,6 +167,7 @@ impl PoolLayout {
             .collect();
         // One shared slot per (voxel type, value), in order of first appearance.
         let mut values: Vec<(&str, u32, usize, usize)> = Vec::new();
+        let mut index: HashMap<(&str, u32), usize> = HashMap::new();
         let mut stored = 0u32;
         for (v, constants) in kinds.iter().enumerate() {
             let ty = volumes[v].voxels.type_name();
@@ -172,11 +175,12 @@ impl PoolLayout {
                 match c {
                     None => stored += 1,
                     Some(x) => {
-                        if !values.iter().any(|&(t, b, ..)| t == ty && b == x.to_bits()) {
+                        index.entry((ty, x.to_bits())).or_insert_with(|| {
                             let b = brick_of(pool_bricks(volumes[v].dims), i);
                             let voxel = stored_voxel(volumes[v].dims, b, [0; 3]);
                             values.push((ty, x.to_bits(), v, voxel));
-                        }
+                            values.len() - 1
+                        });
                     }
                 }
             }
@@ -219,10 +223,7 @@ impl PoolLayout {
                     .into_iter()
                     .map(|c| match c {
                         Some(value) => {
-                            let k = values
-                                .iter()
-                                .position(|&(t, b, ..)| t == ty && b == value.to_bits())
-                                .expect("every constant has its shared slot");
+                            let k = index[&(ty, value.to_bits())];
                             Page::Constant {
                                 value,
                                 slot: shared[k].slot,

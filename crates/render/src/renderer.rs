@@ -239,8 +239,8 @@ impl Renderer {
         self.widen_u8
     }
 
-    /// Uploads `scene`: volume textures (kept when the same voxels are shown again, so
-    /// changing a transfer function uploads only small tables), baked transfer functions,
+    /// Uploads `scene`: the brick pool (kept while the same volumes are shown in the
+    /// same order, so changing a transfer function uploads only small tables), baked transfer functions,
     /// majorant grids and uniforms. When the visible volumes, windows, transfer functions
     /// and densities are those already uploaded — a camera, light or settings change —
     /// only the uniform is rebuilt: no work in proportion to the voxels.
@@ -387,7 +387,7 @@ impl Renderer {
     }
 
     /// All GPU memory the renderer holds for the current scene and the largest frame
-    /// so far, in bytes: volume textures, LUTs, majorant grids, uniforms, the per-pixel
+    /// so far, in bytes: the brick pool's atlas and page tables, LUTs, majorant grids, uniforms, the per-pixel
     /// march states, the path tracer's per-pixel sums and the cut-ray counter (not the caller's target, nor the small
     /// dummy texture and the pipelines).
     pub fn gpu_bytes(&self) -> u64 {

@@ -164,7 +164,7 @@ pub fn build(
     })?;
     let atlas_bytes = layout.texels() * format.bytes();
     let total_bricks: usize = layout.volumes.iter().map(|t| t.pages.len()).sum();
-    let page_bytes = (total_bricks as u64 + 1) * 4;
+    let page_bytes = (total_bricks as u64 + 1) * std::mem::size_of::<[f32; 4]>() as u64;
     if atlas_bytes + page_bytes > budget {
         return Err(RenderError::OverBudget {
             volumes: names(),
@@ -172,21 +172,26 @@ pub fn build(
             budget,
         });
     }
-    let bytes: Vec<u8> = match format {
-        AtlasFormat::R8 => layout.atlas(&data, 0u8, |v, i| match &data[v].voxels {
-            Voxels::U8(x) => x[i],
-            _ => unreachable!("an r8 atlas holds u8 volumes only"),
-        }),
+    // Kept in their own type and viewed as bytes, so the atlas is not copied again.
+    let (r8, r16, r32);
+    let bytes: &[u8] = match format {
+        AtlasFormat::R8 => {
+            r8 = layout.atlas(&data, 0u8, |v, i| match &data[v].voxels {
+                Voxels::U8(x) => x[i],
+                _ => unreachable!("an r8 atlas holds u8 volumes only"),
+            });
+            &r8
+        }
         AtlasFormat::R16 => {
-            let texels = layout.atlas(&data, 0u16, |v, i| {
+            r16 = layout.atlas(&data, 0u16, |v, i| {
                 let vox = &data[v].voxels;
                 AtlasFormat::unorm16(vox, vox.get(i))
             });
-            bytemuck::cast_slice(&texels).to_vec()
+            bytemuck::cast_slice(&r16)
         }
         AtlasFormat::R32 => {
-            let texels = layout.atlas(&data, 0f32, |v, i| data[v].voxels.get(i));
-            bytemuck::cast_slice(&texels).to_vec()
+            r32 = layout.atlas(&data, 0f32, |v, i| data[v].voxels.get(i));
+            bytemuck::cast_slice(&r32)
         }
     };
     let [w, h, d] = layout.size();
@@ -208,7 +213,7 @@ pub fn build(
                 view_formats: &[],
             },
             wgpu::util::TextureDataOrder::LayerMajor,
-            &bytes,
+            bytes,
         )
         .create_view(&wgpu::TextureViewDescriptor::default());
     let mut stored_voxel_bytes = 0;
