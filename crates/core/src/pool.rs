@@ -22,7 +22,7 @@ use std::collections::HashMap;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::volume::VolumeData;
+use crate::volume::{VolumeData, trilinear_blend};
 
 /// Voxels along each edge of a brick. 32 keeps the apron's share of the atlas at
 /// 33³/32³ − 1 = 9.7 % while a brick is still small next to a head (a 181 × 217 × 181
@@ -355,19 +355,10 @@ pub fn sample_pool(
     let origin = page.slot();
     let i0 = local.floor();
     let f = local - i0;
-    let texel = |dx: u32, dy: u32, dz: u32| {
-        let c = |a: usize, d: u32| {
-            // A weight-0 neighbour past the slot (local = POOL_BRICK) stays in it.
-            (origin[a] + (i0[a] as u32 + d).min(POOL_BRICK)) as usize
-        };
+    trilinear_blend(f, |dx, dy, dz| {
+        let c = |a: usize, d: u32| (origin[a] + i0[a] as u32 + d) as usize;
         atlas[c(0, dx) + size[0] as usize * (c(1, dy) + size[1] as usize * c(2, dz))]
-    };
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let c00 = lerp(texel(0, 0, 0), texel(1, 0, 0), f.x);
-    let c10 = lerp(texel(0, 1, 0), texel(1, 1, 0), f.x);
-    let c01 = lerp(texel(0, 0, 1), texel(1, 0, 1), f.x);
-    let c11 = lerp(texel(0, 1, 1), texel(1, 1, 1), f.x);
-    lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
+    })
 }
 
 #[cfg(test)]

@@ -205,12 +205,20 @@ pub fn sample_trilinear(vol: &VolumeData, p: Vec3) -> f32 {
     let i0 = c.floor();
     let f = c - i0;
     let (x, y, z) = (i0.x as i32, i0.y as i32, i0.z as i32);
-    let v = |dx: i32, dy: i32, dz: i32| vol.voxel(x + dx, y + dy, z + dz);
+    trilinear_blend(f, |dx, dy, dz| {
+        vol.voxel(x + dx as i32, y + dy as i32, z + dz as i32)
+    })
+}
+
+/// The trilinear blend at fraction `f` (0–1 per axis) of the cell whose eight corners
+/// `corner(dx, dy, dz)` gives (each offset 0 or 1), in the order a texture unit blends.
+#[inline]
+pub fn trilinear_blend(f: Vec3, corner: impl Fn(u32, u32, u32) -> f32) -> f32 {
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let c00 = lerp(v(0, 0, 0), v(1, 0, 0), f.x);
-    let c10 = lerp(v(0, 1, 0), v(1, 1, 0), f.x);
-    let c01 = lerp(v(0, 0, 1), v(1, 0, 1), f.x);
-    let c11 = lerp(v(0, 1, 1), v(1, 1, 1), f.x);
+    let c00 = lerp(corner(0, 0, 0), corner(1, 0, 0), f.x);
+    let c10 = lerp(corner(0, 1, 0), corner(1, 1, 0), f.x);
+    let c01 = lerp(corner(0, 0, 1), corner(1, 0, 1), f.x);
+    let c11 = lerp(corner(0, 1, 1), corner(1, 1, 1), f.x);
     lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
 }
 
