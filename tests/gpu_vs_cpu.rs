@@ -281,7 +281,7 @@ fn over_the_limits_is_a_clear_error() {
 /// voxels on lavapipe, whose limit is 4096) renders, because the brick pool addresses
 /// it by brick; GPU = CPU for a local and a shadowed method, seen near its top end,
 /// where the voxels past the limit are. Its field is a column of balls along z in air,
-/// so most of its 2 × 2 × 129 bricks are constant and take no slot.
+/// so most of its 2 × 2 × 129 bricks are constant and share one slot.
 #[test]
 fn a_volume_beyond_the_texture_limit_renders_like_the_cpu() {
     let ctx = context();
@@ -328,10 +328,6 @@ fn a_volume_beyond_the_texture_limit_renders_like_the_cpu() {
         let cpu = render(&prepared, m, 96, 64, &|_| {});
         let c = compare(&gpu, &cpu, true).unwrap();
         println!("tall / {}: {c:?}", m.name());
-        if let Ok(dir) = std::env::var("TALL_PNG") {
-            gpu.save(&std::path::Path::new(&dir).join(format!("tall-{}.png", m.name())))
-                .unwrap();
-        }
         assert!(
             c.rel_rmse < REL_RMSE && c.max_abs < MAX_ABS && c.pixels > 500,
             "{}: {c:?}",

@@ -94,7 +94,8 @@ struct Volume {
 @group(0) @binding(3) var<storage, read> lut_sigma: array<vec4f>;
 @group(0) @binding(4) var<storage, read> majorants: array<f32>;
 @group(0) @binding(5) var volume_sampler: sampler;
-// Every visible volume's non-constant bricks (lumivol_core::pool), in one atlas.
+// Every visible volume's bricks (lumivol_core::pool) in one atlas; constant bricks
+// share a slot per value.
 @group(0) @binding(6) var pool: texture_3d<f32>;
 // Per volume, per brick (x fastest, from volumes[].page_offset): xyz the atlas texel
 // coordinate of index point (0, 0, 0) as the brick's slot places it, plus half a texel,

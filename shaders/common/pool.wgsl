@@ -1,7 +1,7 @@
 // The brick pool: every visible volume's bricks in one atlas texture, found through
 // each volume's page table. Twin: lumivol_core::pool. A constant brick's page names the
 // slot its value shares, so no fetch branches: on llvmpipe a branch around the
-// texture sample for constant bricks made frames up to a third slower. A page holds
+// texture sample for constant bricks made frames up to 1.6× slower. A page holds
 // float texel offsets rather than packed slot numbers, whose unpacking measured slower
 // on llvmpipe (README, "The pool's cost").
 

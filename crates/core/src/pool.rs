@@ -37,17 +37,16 @@ pub const POOL_STORED: u32 = POOL_BRICK + 1;
 pub enum Page {
     /// A slot of the brick's own.
     Stored { slot: [u32; 3] },
-    /// Every stored voxel of the brick (apron included) holds `value` (a stored value,
-    /// before the volume's `value_scale` and `value_offset`); `slot` is shared by every
-    /// constant brick of that value and voxel type.
-    Constant { value: f32, slot: [u32; 3] },
+    /// Every stored voxel of the brick (apron included) holds one value; `slot` is
+    /// shared by every constant brick of that value and voxel type.
+    Constant { slot: [u32; 3] },
 }
 
 impl Page {
     /// The first texel of the brick's slot.
     pub fn slot(self) -> [u32; 3] {
         match self {
-            Page::Stored { slot } | Page::Constant { slot, .. } => slot,
+            Page::Stored { slot } | Page::Constant { slot } => slot,
         }
     }
 }
@@ -165,8 +164,9 @@ impl PoolLayout {
                     .collect()
             })
             .collect();
-        // One shared slot per (voxel type, value), in order of first appearance.
-        let mut values: Vec<(&str, u32, usize, usize)> = Vec::new();
+        // One shared slot per (voxel type, value), in order of first appearance: the
+        // volume and voxel to fill it from.
+        let mut values: Vec<(usize, usize)> = Vec::new();
         let mut index: HashMap<(&str, u32), usize> = HashMap::new();
         let mut stored = 0u32;
         for (v, constants) in kinds.iter().enumerate() {
@@ -178,7 +178,7 @@ impl PoolLayout {
                         index.entry((ty, x.to_bits())).or_insert_with(|| {
                             let b = brick_of(pool_bricks(volumes[v].dims), i);
                             let voxel = stored_voxel(volumes[v].dims, b, [0; 3]);
-                            values.push((ty, x.to_bits(), v, voxel));
+                            values.push((v, voxel));
                             values.len() - 1
                         });
                     }
@@ -207,7 +207,7 @@ impl PoolLayout {
         let shared: Vec<SharedSlot> = values
             .iter()
             .enumerate()
-            .map(|(k, &(_, _, volume, voxel))| SharedSlot {
+            .map(|(k, &(volume, voxel))| SharedSlot {
                 slot: origin(stored + k as u32),
                 volume,
                 voxel,
@@ -225,7 +225,6 @@ impl PoolLayout {
                         Some(value) => {
                             let k = index[&(ty, value.to_bits())];
                             Page::Constant {
-                                value,
                                 slot: shared[k].slot,
                             }
                         }
@@ -322,9 +321,17 @@ impl PoolLayout {
 }
 
 /// Brick `i` (x fastest) of a grid of `nb` bricks.
-fn brick_of(nb: [u32; 3], i: usize) -> [u32; 3] {
+pub fn brick_of(nb: [u32; 3], i: usize) -> [u32; 3] {
     let i = i as u32;
     [i % nb[0], i / nb[0] % nb[1], i / (nb[0] * nb[1])]
+}
+
+/// The voxels of a grid of `dims` inside brick `b` (fewer than 32³ at the grid's far
+/// edges).
+pub fn brick_voxels(dims: [u32; 3], b: [u32; 3]) -> u64 {
+    (0..3)
+        .map(|a| (dims[a] - b[a] * POOL_BRICK).min(POOL_BRICK) as u64)
+        .product()
 }
 
 /// The page of the brick that holds index point `p` of a volume of `dims` voxels, and

@@ -15,10 +15,10 @@ pub enum RenderError {
     /// A feature the scene needs is missing on this device.
     #[error("the GPU device lacks {feature}, needed {why}")]
     MissingFeature { feature: &'static str, why: String },
-    /// The visible volumes have more non-constant bricks than an atlas within the
-    /// device's 3-D texture size holds.
+    /// The visible volumes need more slots (their non-constant bricks, and one per
+    /// constant value) than an atlas within the device's 3-D texture size holds.
     #[error(
-        "volumes {volumes} have {bricks} non-constant bricks of 32³ voxels, more than the \
+        "volumes {volumes} need {bricks} atlas slots for their bricks of 32³ voxels, more than the \
          {capacity} an atlas within this device's max_texture_dimension_3d of {limit} holds; \
          downsample or crop them"
     )]

@@ -360,8 +360,8 @@ impl Renderer {
         self.pool.as_ref().map_or(0, |p| p.atlas_bytes)
     }
 
-    /// The current scene's bricks that take an atlas slot, and its bricks in all
-    /// (a brick whose voxels all hold one value is kept in its page alone).
+    /// The current scene's bricks that take an atlas slot of their own, and its bricks
+    /// in all (bricks whose voxels all hold one value share a slot per value).
     pub fn pool_bricks(&self) -> (u32, u32) {
         self.pool
             .as_ref()

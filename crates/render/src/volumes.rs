@@ -1,5 +1,5 @@
 //! The brick pool on the GPU: one 3-D atlas texture that holds every visible volume's
-//! non-constant bricks, and the page tables that find them ([`lumivol_core::pool`]).
+//! bricks (constant ones in a slot shared per value), and the page tables that find them ([`lumivol_core::pool`]).
 //! The atlas has one format for the scene, the narrowest that keeps every volume's
 //! voxels exact:
 //!
@@ -17,7 +17,7 @@
 
 use std::sync::Arc;
 
-use lumivol_core::pool::{POOL_BRICK, Page, PoolLayout};
+use lumivol_core::pool::{Page, PoolLayout, brick_of, brick_voxels};
 use lumivol_core::volume::{VolumeData, Voxels};
 use wgpu::util::DeviceExt;
 
@@ -226,18 +226,13 @@ pub fn build(
             atlas: layout.size(),
         });
         let per_voxel = vol.voxels.bytes_per_voxel() as u64;
-        for (i, p) in table.pages.iter().enumerate() {
+        for (i, &p) in table.pages.iter().enumerate() {
+            let b = brick_of(table.bricks, i);
             if let Page::Stored { .. } = p {
-                stored_voxel_bytes += brick_voxels(vol.dims, table.bricks, i) * per_voxel;
+                stored_voxel_bytes += brick_voxels(vol.dims, b) * per_voxel;
             }
+            entries.push(page_entry(p, b));
         }
-        entries.extend(
-            table
-                .pages
-                .iter()
-                .enumerate()
-                .map(|(i, &p)| page_entry(p, brick_of(table.bricks, i))),
-        );
     }
     // Storage buffers may not be empty.
     entries.push([0.0; 4]);
@@ -257,22 +252,4 @@ pub fn build(
         total_bricks: total_bricks as u32,
         stored_voxel_bytes,
     })
-}
-
-/// Brick `i` (x fastest) of a grid of `bricks`.
-fn brick_of(bricks: [u32; 3], i: usize) -> [u32; 3] {
-    let i = i as u32;
-    [
-        i % bricks[0],
-        i / bricks[0] % bricks[1],
-        i / (bricks[0] * bricks[1]),
-    ]
-}
-
-/// The voxels of a grid of `dims` inside brick `i` (x fastest) of its `bricks`.
-fn brick_voxels(dims: [u32; 3], bricks: [u32; 3], i: usize) -> u64 {
-    let b = brick_of(bricks, i);
-    (0..3)
-        .map(|a| (dims[a] - b[a] * POOL_BRICK).min(POOL_BRICK) as u64)
-        .product()
 }
