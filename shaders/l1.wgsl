@@ -6,7 +6,6 @@ fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     return shadowed_light(x, sigma, TAU_OPAQUE);
 }
 
-#per_volume
-fn source_SLOT(x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
+fn source(slot: u32, x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
     return shade_sample(vs, to_eye, light);
 }

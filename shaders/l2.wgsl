@@ -56,7 +56,6 @@ fn l2_source(vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
     return s;
 }
 
-#per_volume
-fn source_SLOT(x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
+fn source(slot: u32, x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
     return l2_source(vs, to_eye, light);
 }

@@ -22,8 +22,7 @@ fn scatter_contribution(vs: VolumeSample, g_hat: vec3f, has_g: bool, sk: VolumeS
     return sk.material.albedo * atten * hg_phase(c, g);
 }
 
-#per_volume
-fn scatter_l2_SLOT(x: vec3f, vs: VolumeSample, n: u32) -> vec3f {
+fn scatter_l2(slot: u32, x: vec3f, vs: VolumeSample, n: u32) -> vec3f {
     if n == 0u {
         return vec3f(0.0);
     }
@@ -37,7 +36,7 @@ fn scatter_l2_SLOT(x: vec3f, vs: VolumeSample, n: u32) -> vec3f {
     for (var k = 0u; k < n; k++) {
         let sp = scene.pattern[k];
         let o = sp.xyz * scene.scatter_radius_mm;
-        let sk = sample_volume_SLOT(x + o.x * tb[0] + o.y * tb[1] + o.z * axis);
+        let sk = sample_volume(slot, x + o.x * tb[0] + o.y * tb[1] + o.z * axis);
         if sk.valid {
             let w = sp.w * (0.25 + sk.surfaceness);
             sum += w * scatter_contribution(vs, g_hat, has_g, sk, length(o), scene.hg_g);
@@ -49,12 +48,12 @@ fn scatter_l2_SLOT(x: vec3f, vs: VolumeSample, n: u32) -> vec3f {
     return sum / weight;
 }
 
-fn source_SLOT(x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
+fn source(slot: u32, x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
     var s = shade_sample(vs, to_eye, light);
     // The count folds in the beta = 0 and unlit cases, so that no lane enters the scatter
     // loop without work (llvmpipe runs a masked-off branch's loop otherwise).
     let lit = vs.material.scatter > 0.0 && light.transmittance > 0.0;
     let n = select(0u, scatter_count(scene.max_scatter_samples, vs.surfaceness), lit);
-    s.light += vs.material.albedo * vs.material.scatter * scene.irradiance * light.transmittance * scatter_l2_SLOT(x, vs, n);
+    s.light += vs.material.albedo * vs.material.scatter * scene.irradiance * light.transmittance * scatter_l2(slot, x, vs, n);
     return s;
 }

@@ -22,7 +22,6 @@
 #import gradient
 #import traversal
 #import sample
-#import path_loops
 #import output
 
 // Twin: path::free_flight: the distance to the first real collision along the ray,
@@ -92,6 +91,43 @@ fn ratio_tracking(x: vec3f, dir: vec3f, rng: ptr<function, Rng>) -> f32 {
     }
     ray_cut = ray_cut || t < t1;
     return tr;
+}
+
+// Twin: path::pick_volume: a volume with matter at x, picked with probability its
+// share of the summed extinction; -1 where there is none.
+fn pick_volume(x: vec3f, rng: ptr<function, Rng>) -> i32 {
+    var sigmas: array<f32, MAX_VOLUMES>;
+    var total = 0.0;
+    for (var k = 0u; k < scene.volume_count; k++) {
+        sigmas[k] = volume_extinction(k, x);
+        total += sigmas[k];
+    }
+    if total <= 0.0 {
+        return -1;
+    }
+    var u = next_f32(rng) * total;
+    var last = -1;
+    for (var k = 0u; k < scene.volume_count; k++) {
+        if sigmas[k] > 0.0 {
+            last = i32(k);
+        }
+        if u < sigmas[k] {
+            return i32(k);
+        }
+        u -= sigmas[k];
+    }
+    // Rounding left u past the sum: the last volume with matter.
+    return last;
+}
+
+// The sample of the picked volume (none for -1).
+fn sample_picked(slot: i32, x: vec3f) -> VolumeSample {
+    if slot < 0 {
+        var none: VolumeSample;
+        none.valid = false;
+        return none;
+    }
+    return sample_volume(u32(slot), x);
 }
 
 // A new direction after a collision and its throughput weight f·cos/pdf.

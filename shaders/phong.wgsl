@@ -5,7 +5,6 @@ fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     return LightSample(1.0, 0.0, 1.0, vec3f(0.0), vec3f(0.0));
 }
 
-#per_volume
-fn source_SLOT(x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
+fn source(slot: u32, x: vec3f, vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
     return shade_sample(vs, to_eye, light);
 }

@@ -265,14 +265,14 @@ fn over_the_limits_is_a_clear_error() {
     assert_eq!(renderer.gpu_bytes(), held);
 
     let ml = Arc::new(marschner_lobb_volume(8, 1.0));
-    let nine = (0..9)
+    let too_many = (0..65)
         .map(|_| SceneVolume::new(ml.clone(), TransferFunction::preset("opaque").unwrap()))
         .collect();
     let e = renderer
-        .set_scene(&Scene::with_auto_camera(nine))
+        .set_scene(&Scene::with_auto_camera(too_many))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("at most 8"), "{e}");
+    assert!(e.contains("at most 64"), "{e}");
     // The previous scene is untouched.
     assert_eq!(renderer.render_image(Method::Phong, 16, 8).unwrap(), before);
 }
@@ -339,9 +339,8 @@ fn a_volume_beyond_the_texture_limit_renders_like_the_cpu() {
 #[path = "support/random_scene.rs"]
 mod random_scene;
 
-/// Random scenes (1–3 volumes — each volume count is its own pipeline, and llvmpipe
-/// compiles the 8-volume L2 kernel slowly; 8 volumes are tested below — random affines
-/// and TFs, cameras sometimes inside) render
+/// Random scenes (1–3 volumes, to keep the CPU reference quick; 16 and 64 volumes are
+/// tested below — random affines and TFs, cameras sometimes inside) render
 /// the same on the GPU as on the CPU: relRMSE < 1 % or, for nearly black images, max
 /// |Δ| < 2·10⁻³ of the radiance bound. f32 volumes, so the texture filter is exact
 /// enough that only rounding remains. Scenes whose densest matter changes the optical
@@ -396,42 +395,74 @@ fn random_scenes_gpu_equals_cpu() {
     }
 }
 
-/// All 8 slots at once: eight volumes with different affines, GPU = CPU (l2-paper, whose
-/// 8-volume kernel llvmpipe compiles slowly, is left to the other tests).
-#[test]
-fn eight_volumes_gpu_equals_cpu() {
-    let ctx = context();
-    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+/// `n` small Marschner–Lobb volumes (`voxels`³, 1 mm), each rotated about z by its
+/// own angle and placed by `place(i)`.
+fn many_volumes(n: usize, voxels: u32, place: impl Fn(usize) -> Vec3) -> Scene {
     let tf = TransferFunction::preset("translucent").unwrap();
-    let vols = (0..8)
+    let ml = marschner_lobb_volume(voxels, 1.0);
+    let vols = (0..n)
         .map(|i| {
-            let mut d = marschner_lobb_volume(12, 1.0);
-            let a = i as f32 * std::f32::consts::TAU / 8.0;
+            let mut d = ml.clone();
+            let a = i as f32 * std::f32::consts::TAU / n as f32;
             d.world_from_index =
-                Mat4::from_translation(Vec3::new(9.0 * a.cos(), 9.0 * a.sin(), 0.0))
-                    * Mat4::from_rotation_z(a)
-                    * d.world_from_index;
+                Mat4::from_translation(place(i)) * Mat4::from_rotation_z(a) * d.world_from_index;
             let mut v = SceneVolume::new(Arc::new(d), tf.clone());
             v.window = [0.3, 0.8];
             v
         })
         .collect();
-    let scene = Scene::with_auto_camera(vols);
-    renderer.set_scene(&scene).unwrap();
-    let prepared = PreparedScene::new(&scene);
-    for m in [Method::Phong, Method::L1, Method::L2] {
+    Scene::with_auto_camera(vols)
+}
+
+/// GPU = CPU for `methods` on `scene` at 32 × 24.
+fn assert_gpu_equals_cpu(renderer: &mut Renderer, scene: &Scene, methods: &[Method]) {
+    renderer.set_scene(scene).unwrap();
+    let prepared = PreparedScene::new(scene);
+    for &m in methods {
         let c = compare(
             &renderer.render_image(m, 32, 24).unwrap(),
             &render(&prepared, m, 32, 24, &|_| {}),
             true,
         )
         .unwrap();
+        println!("{} volumes / {}: {c:?}", scene.volumes.len(), m.name());
         assert!(
             c.rel_rmse < REL_RMSE && c.pixels > 100,
-            "{}: {c:?}",
+            "{} volumes / {}: {c:?}",
+            scene.volumes.len(),
             m.name()
         );
     }
+}
+
+/// Sixteen intersecting volumes with different affines on a ring, each overlapping its
+/// neighbours and all meeting near the centre: GPU = CPU through one pipeline per
+/// method.
+#[test]
+fn sixteen_intersecting_volumes_gpu_equals_cpu() {
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let scene = many_volumes(16, 12, |i| {
+        let a = i as f32 * std::f32::consts::TAU / 16.0;
+        Vec3::new(5.0 * a.cos(), 5.0 * a.sin(), 0.0)
+    });
+    assert_gpu_equals_cpu(
+        &mut renderer,
+        &scene,
+        &[Method::Phong, Method::L1, Method::L2],
+    );
+}
+
+/// All 64 slots: an 8 × 8 tiling of disjoint volumes, GPU = CPU for a local and a
+/// shadowed method.
+#[test]
+fn sixty_four_volumes_gpu_equals_cpu() {
+    let ctx = context();
+    let mut renderer = Renderer::new(&ctx.device, &ctx.queue);
+    let scene = many_volumes(64, 8, |i| {
+        Vec3::new(12.0 * (i % 8) as f32, 12.0 * (i / 8) as f32, 0.0)
+    });
+    assert_gpu_equals_cpu(&mut renderer, &scene, &[Method::Phong, Method::L1]);
 }
 
 /// Rays whose shadow rays take tens of thousands of sub-steps in all (the pair at a

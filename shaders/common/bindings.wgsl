@@ -38,8 +38,7 @@ struct Scene {
     samples_per_pass: u32,
     // The largest albedo any visible volume's TF gives (where L2's shadow ray stops).
     max_albedo: f32,
-    // Bit i set: the clip planes cut volume slot i.
-    clip_mask: u32,
+    _pad_clip: u32,
     // The path tracer's scattering events per path (0: unlimited).
     max_depth: u32,
     // xyz: offset in units of the scatter radius; w: distance falloff.
@@ -53,7 +52,8 @@ struct Scene {
     // 1: a march frame joins the running average of jittered frames in path_sums
     // (lumivol_render::Renderer::refine) instead of standing alone.
     refining: u32,
-    _pad3: u32,
+    // The majorant segment's length, mm (lumivol_core::traversal::segment_length).
+    segment_mm: f32,
 }
 
 struct Volume {
@@ -75,7 +75,8 @@ struct Volume {
     // Where its page table starts in `pages`.
     page_offset: u32,
     box_hi: vec3f,
-    _pad_hi: f32,
+    // 1: the scene's clip planes cut this volume.
+    clipped: u32,
     // Its brick grid in the pool (lumivol_core::pool::pool_bricks).
     pool_bricks: vec3u,
     _pad_pool: u32,
@@ -109,9 +110,12 @@ struct Volume {
 @group(0) @binding(15) var<storage, read_write> cut_rays: atomic<u32>;
 var<private> ray_cut: bool;
 // Per volume slot, where the primary ray enters its kept part and the face's outward
-// normal, (t, n), t = -1 for none: set by the generated entry_faces at the start of
+// normal, (t, n), t = -1 for none: set by entry_faces at the start of
 // each dispatch's march (lumivol_core::march::MarchRay::faces).
 var<private> faces: array<vec4f, MAX_VOLUMES>;
+// The least and greatest t of those faces (t >= 0), so that a step with none in it
+// skips the cut's loop over the volumes.
+var<private> face_range: vec2f;
 
 // A primary ray's march between dispatches. status: 0 not started, 1 marching, 2 done.
 struct MarchState {

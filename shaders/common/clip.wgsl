@@ -26,14 +26,13 @@ fn plane_crossings(origin: vec3f, dir: vec3f) -> Crossings {
     );
 }
 
-#per_volume
 
 // Whether this slot's matter at world point x survives the scene's planes. Unrolled
 // over the MAX_CLIP_PLANES (4) planes, without a loop (llvmpipe's loops share one
 // iteration budget and this runs at every sample); unused planes are (0, 0, 0, 1),
 // which keep everything. Twin: lumivol_core::prepared::PreparedVolume::keeps.
-fn keeps_SLOT(x: vec3f) -> bool {
-    if (scene.clip_mask & (1u << u32(SLOT))) == 0u {
+fn keeps(slot: u32, x: vec3f) -> bool {
+    if volumes[slot].clipped == 0u {
         return true;
     }
     let h = vec4f(x, 1.0);
@@ -45,8 +44,8 @@ fn keeps_SLOT(x: vec3f) -> bool {
 // The part of the ray interval t (mm along origin + t·dir) on the kept side of this
 // slot's planes; empty (t.x >= t.y) when none is. Unused planes (0, 0, 0, 1) are flat
 // and keep all. Twin: lumivol_core::clip::clip_interval.
-fn clip_interval_SLOT(origin: vec3f, dir: vec3f, t: vec2f) -> vec2f {
-    if (scene.clip_mask & (1u << u32(SLOT))) == 0u {
+fn clip_interval(slot: u32, origin: vec3f, dir: vec3f, t: vec2f) -> vec2f {
+    if volumes[slot].clipped == 0u {
         return t;
     }
     let c = plane_crossings(origin, dir);

@@ -1,7 +1,7 @@
 // The front-to-back march shared by every method: sample placement, the optical depth
-// of steps whose extinction changes, the in-step light attenuation and compositing. Twin: lumivol_core::march. The kernel
-// file supplies light_sample and the per-volume source; sample_point (the loop
-// over volumes) is generated per volume count by the composer, as are the other loops.
+// of steps whose extinction changes, the in-step light attenuation and compositing.
+// Twin: lumivol_core::march. The kernel file supplies light_sample and the per-volume
+// source.
 
 // Twin: lumivol_core::march::StepDepth; `valid` false stands for Rust's None.
 struct StepDepth {
@@ -141,12 +141,191 @@ fn in_step_rate(surfaceness: f32, ratio: f32, sigma: f32, fallback: f32) -> f32 
     return max(sigma * (m * r + (1.0 - m) * fallback), 0.0);
 }
 
-// The volume with the larger extinction of two samples (an invalid one never wins).
-fn dominant(a: VolumeSample, b: VolumeSample) -> VolumeSample {
-    if b.valid && (!a.valid || b.material.sigma > a.material.sigma) {
-        return b;
+// Slot sets as bit masks over MAX_VOLUMES (64) slots: bit k of word k / 32.
+fn with_slot(m: vec2u, k: u32) -> vec2u {
+    let bit = 1u << (k & 31u);
+    return select(vec2u(m.x | bit, m.y), vec2u(m.x, m.y | bit), k >= 32u);
+}
+
+// The lowest slot in *m, taken out of it (*m must not be empty).
+fn pop_slot(m: ptr<function, vec2u>) -> u32 {
+    if (*m).x != 0u {
+        let k = firstTrailingBit((*m).x);
+        (*m).x &= (*m).x - 1u;
+        return k;
     }
-    return a;
+    let k = firstTrailingBit((*m).y);
+    (*m).y &= (*m).y - 1u;
+    return 32u + k;
+}
+
+// Every volume sampled at one point: the summed extinction (per mm), the sample of the
+// volume with the most extinction (the first of equals) and the other volumes with
+// matter there. Twin: lumivol_core::march::gather (with dominant), which keeps every
+// sample; the kernel keeps one and samples the others again where it shades them, in
+// a loop over their set, so that no lane pays for a volume without matter.
+struct Gathered {
+    sigma: f32,
+    dom: VolumeSample,
+    dom_slot: u32,
+    others: vec2u,
+}
+
+fn gather(x: vec3f) -> Gathered {
+    var g: Gathered;
+    g.dom.valid = false;
+    for (var k = 0u; k < scene.volume_count; k++) {
+        let vs = sample_volume(k, x);
+        if vs.valid {
+            g.sigma += vs.material.sigma;
+            if !g.dom.valid || vs.material.sigma > g.dom.material.sigma {
+                if g.dom.valid {
+                    g.others = with_slot(g.others, g.dom_slot);
+                }
+                g.dom = vs;
+                g.dom_slot = k;
+            } else {
+                g.others = with_slot(g.others, k);
+            }
+        }
+    }
+    return g;
+}
+
+// Twin: march::cut_face. The first face entered in [front, t) whose volume has matter
+// at t (gathered in g) and right behind the face; the normal of the one with the most
+// extinction at t. (t, normal), t = BIG for none.
+fn cut_face(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, g: Gathered) -> vec4f {
+    // The candidates first, by their faces alone: the loop below then runs only where a
+    // face lies in the step.
+    var entered = vec2u(0u);
+    // No face in [front, t): no iteration (entry_faces keeps the faces' range).
+    let may_cut = front <= face_range.y && t > face_range.x;
+    for (var k = 0u; k < select(0u, scene.volume_count, may_cut); k++) {
+        if faces[k].x >= front && faces[k].x < t {
+            entered = with_slot(entered, k);
+        }
+    }
+    let with_matter = with_slot(g.others, g.dom_slot);
+    entered &= select(vec2u(0u), with_matter, g.dom.valid);
+    var cut_t = BIG;
+    var cut_sigma = 0.0;
+    var cut_normal = vec3f(0.0);
+    var found = false;
+    let x = origin + t * dir;
+    while any(entered != vec2u(0u)) {
+        let k = pop_slot(&entered);
+        if volume_extinction(k, origin + (faces[k].x + CUT_PROBE_MM) * dir) > 0.0 {
+            cut_t = min(cut_t, faces[k].x);
+            let sigma = volume_extinction(k, x);
+            if !found || sigma > cut_sigma {
+                cut_sigma = sigma;
+                cut_normal = faces[k].yzw;
+            }
+            found = true;
+        }
+    }
+    if found {
+        // Matter in front of the face, seen at the front and just in front of it.
+        let gap = cut_t - front;
+        let before = extinction_at(origin + (cut_t - CUT_PROBE_MM) * dir);
+        if gap > 0.0 && (sigma_prev * gap > THICK_STEP_TAU || before * gap > THICK_STEP_TAU) {
+            found = false;
+        }
+    }
+    return select(vec4f(BIG, 0.0, 0.0, 0.0), vec4f(cut_t, cut_normal), found);
+}
+
+// One primary sample at t of the step [front_in, t]: march::shade_step and the gather
+// before it. The step's light is taken where its emission is centred (xl), and the
+// matter shaded where the extinction is certainly positive (x).
+fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in: f32, carry: f32) -> PointSample {
+    var front = front_in;
+    var sigma_prev = sigma_prev_in;
+    var x = origin + t * dir;
+    var g = gather(x);
+    let sigma_t = g.sigma;
+    let empty = PointSample(sigma_t, vec3f(0.0), 0.0, carry);
+    if sigma_t <= 0.0 && sigma_prev <= 0.0 {
+        return empty;
+    }
+    var length = t - front;
+    // A step that enters matter at a cut starts there, with the matter behind it, and
+    // attenuates the light as the cut's half-space does (march::shade_step).
+    let face = cut_face(origin, dir, front, t, sigma_prev, g);
+    let cut_found = face.x < BIG;
+    var cut = 0.0;
+    if cut_found {
+        front = face.x;
+        sigma_prev = extinction_at(origin + (face.x + CUT_PROBE_MM) * dir);
+        length = t - front;
+        cut = half_space_ratio(face.yzw, dir, scene.light_dir);
+    }
+    let cut_lit = METHOD_SHADOWS && cut_found;
+    let carry_in = select(carry, cut, cut_lit);
+    let hint = select(light_ratio(g.dom, dir, scene.light_dir, carry_in), cut, cut_lit);
+    let depth = step_depth(origin, dir, front, t, sigma_prev, sigma_t, hint);
+    var xl: vec3f;
+    var tau: f32;
+    var lead_tau: f32;
+    if !depth.valid {
+        let r = linear_step(sigma_prev, sigma_t, length, hint);
+        xl = origin + (front + r.centre) * dir;
+        tau = r.tau;
+        lead_tau = r.tau_centre;
+        // An optically thick step emits near its front, and a step that leaves matter
+        // holds it only there: shade it there.
+        if tau > THICK_STEP_TAU || sigma_t <= 0.0 {
+            let gl = gather(xl);
+            if gl.sigma > 0.0 {
+                x = xl;
+                g = gl;
+            } else {
+                lead_tau = 0.0;
+            }
+        }
+    } else {
+        x = origin + depth.centre * dir;
+        g = gather(x);
+        xl = x;
+        tau = depth.tau;
+        lead_tau = depth.tau_centre;
+        // The centre fell in front of the matter in its cell: its light is the light
+        // at the matter's face, and the matter is shaded in the cell.
+        if g.sigma <= 0.0 {
+            x = origin + depth.cell_mid * dir;
+            g = gather(x);
+            lead_tau = 0.0;
+        }
+    }
+    let sigma = g.sigma;
+    if sigma <= 0.0 || tau <= 0.0 {
+        return empty;
+    }
+    let sigma_step = tau / length;
+    let light = light_sample(xl, sigma);
+    var rate = 0.0;
+    var next_carry = carry_in;
+    if METHOD_SHADOWS && g.dom.valid {
+        let ratio = surface_ratio(g.dom, dir, scene.light_dir);
+        rate = select(in_step_rate(g.dom.surfaceness, ratio, sigma_step, carry_in), sigma_step * cut, cut_lit);
+        let entering = depth.valid && sigma_prev * length <= THICK_STEP_TAU;
+        if entering && ratio >= 0.0 && !cut_lit {
+            next_carry = ratio;
+        }
+    }
+    let shares = step_shares(sigma_step, rate, length, min(rate / sigma_step * lead_tau, MAX_LEAD));
+    var emitted = vec3f(0.0);
+    if g.dom.valid {
+        emitted = emit(g.dom, source(g.dom_slot, x, g.dom, -dir, light), shares);
+    }
+    var others = g.others;
+    while any(others != vec2u(0u)) {
+        let k = pop_slot(&others);
+        let vs = sample_volume(k, x);
+        emitted += emit(vs, source(k, x, vs, -dir, light), shares);
+    }
+    return PointSample(sigma_t, emitted * (sigma_step / sigma), tau, next_carry);
 }
 
 // Twin: lumivol_core::march::StepShares.

@@ -1,25 +1,24 @@
 // One volume's sample: material, gradient, surfaceness. Twin: lumivol_core::sample.
 
-#per_volume
 
-fn sample_volume_SLOT(x: vec3f) -> VolumeSample {
+fn sample_volume(slot: u32, x: vec3f) -> VolumeSample {
     var vs: VolumeSample;
     vs.valid = false;
-    let p = to_index_SLOT(x);
-    if !inside_SLOT(p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
+    let p = to_index(slot, x);
+    if !inside(slot, p) || majorant_lookup(slot, p) == 0.0 || !keeps(slot, x) {
         return vs;
     }
-    vs.material = classify_SLOT(sample_s_SLOT(p));
+    vs.material = classify(slot, sample_s(slot, p));
     if vs.material.sigma <= 0.0 {
         return vs;
     }
     vs.valid = true;
-    regradient_SLOT(x, &vs);
+    regradient(slot, x, &vs);
     return vs;
 }
 
 // Twin: lumivol_core::sample::regradient.
-fn regradient_SLOT(x: vec3f, vs: ptr<function, VolumeSample>) {
-    (*vs).gradient = gradient_world_SLOT(to_index_SLOT(x));
+fn regradient(slot: u32, x: vec3f, vs: ptr<function, VolumeSample>) {
+    (*vs).gradient = gradient_world(slot, to_index(slot, x));
     (*vs).surfaceness = surfaceness(length((*vs).gradient), scene.surface_gradient);
 }

@@ -1,7 +1,98 @@
 // Transmittance towards the light and the environment through all volumes.
 // Twin: lumivol_core::shadow (constants generated from it).
 
-// shadow_depth is generated per volume count (lumivol_render::shader, `loops`).
+// Optical depth from x along unit dir to the last box exit, or until it passes
+// tau_stop; each step pre-integrated between its ends' values (volume_step_depth) in
+// the volumes the ray crosses, and only those (twin: shadow::shadow_spans). The first
+// crossed volume's span and last value are locals, the others' in arrays, looped over
+// after it: on llvmpipe a loop and an array cost even where they hold one volume
+// (README, "One pipeline per method"). Every loop iteration counts against
+// llvmpipe's loop budget (lumivol_render::passes).
+fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
+    var n = 0u;
+    var slot0 = 0u;
+    var span0 = vec2f(0.0);
+    var slots: array<u32, MAX_VOLUMES>;
+    var spans: array<vec2f, MAX_VOLUMES>;
+    var ends: array<vec2f, MAX_VOLUMES>;
+    var t_exit = 0.0;
+    for (var k = 0u; k < scene.volume_count; k++) {
+        let i = ray_box(k, x, dir);
+        if i.x < i.y {
+            t_exit = max(t_exit, i.y);
+            if n == 0u {
+                slot0 = k;
+                span0 = i;
+            } else {
+                slots[n - 1u] = k;
+                spans[n - 1u] = i;
+            }
+            n += 1u;
+        }
+    }
+    if n == 0u {
+        return 0.0;
+    }
+    // Apart from the boxes: a fetch in the loop above would run for every volume.
+    var end0 = volume_value(slot0, x);
+    for (var j = 1u; j < n; j++) {
+        ends[j - 1u] = volume_value(slots[j - 1u], x);
+    }
+    let ds = scene.shadow_step_mm;
+    var h = ds;
+    if sigma_start > 0.0 {
+        h = min(SHADOW_START_TAU / sigma_start, ds);
+    }
+    // The longest a grown step may be: fixed for the scene, so found once per ray.
+    let grow_cap = min(DIFFUSE_STEP_FACTOR * ds, segment_length());
+    var s = 0.0;
+    var tau = 0.0;
+    while s < t_exit {
+        let len = min(h, t_exit - s);
+        let seg = vec2f(s, s + len);
+        let xe = x + seg.y * dir;
+        let b0 = volume_value(slot0, xe);
+        tau += volume_step_depth(slot0, x, dir, span0, seg, end0, b0);
+        var matter = max(0.0, b0.y);
+        end0 = b0;
+        for (var j = 1u; j < n; j++) {
+            let b = volume_value(slots[j - 1u], xe);
+            tau += volume_step_depth(slots[j - 1u], x, dir, spans[j - 1u], seg, ends[j - 1u], b);
+            matter = max(matter, b.y);
+            ends[j - 1u] = b;
+        }
+        if tau >= tau_stop {
+            return tau;
+        }
+        var next = s + len;
+        // Every crossed volume outside, clipped or in an empty brick at the step's end.
+        if matter == 0.0 && scene.empty_space_skipping != 0u {
+            let xn = x + next * dir;
+            var skip = empty_distance(slot0, xn, dir);
+            for (var j = 1u; j < n && skip > 0.0; j++) {
+                skip = min(skip, empty_distance(slots[j - 1u], xn, dir));
+            }
+            next += skip;
+        }
+        if next <= s {
+            break;
+        }
+        s = next;
+        let grow = min(SHADOW_STEP_GROWTH * s, grow_cap);
+        let want = min(2.0 * h, select(ds, DIFFUSE_STEP_FACTOR * ds, tau >= TAU_OPAQUE));
+        var mu = 0.0;
+        if grow > want {
+            // The crossed volumes' bound at the longer step's midpoint (crossed_majorant).
+            let xm = x + (s + 0.5 * grow) * dir;
+            mu = volume_majorant(slot0, xm);
+            for (var j = 1u; j < n; j++) {
+                mu += volume_majorant(slots[j - 1u], xm);
+            }
+        }
+        h = longer_step(grow, want, mu);
+    }
+    return tau;
+}
 
 fn shadowed_light(x: vec3f, sigma: f32, tau_stop: f32) -> LightSample {
     let tau = shadow_depth(x, scene.light_dir, sigma, tau_stop);
@@ -9,16 +100,12 @@ fn shadowed_light(x: vec3f, sigma: f32, tau_stop: f32) -> LightSample {
     return LightSample(transmittance(tau), tau, around.openness, around.open_dir, vec3f(0.0));
 }
 
-// The shadow ray's next step from s mm: h, or up to SHADOW_STEP_GROWTH·s (at most cap:
-// DIFFUSE_STEP_FACTOR shadow steps and the majorant segment) far from the start, where
-// the extinction bound at the longer step's midpoint allows SHADOW_STEP_TAU.
-// Twin: shadow::longer_step.
-fn longer_step(x: vec3f, dir: vec3f, s: f32, h: f32, cap: f32) -> f32 {
-    let grow = min(SHADOW_STEP_GROWTH * s, cap);
+// Twin: shadow::longer_step. The shadow ray's next step: h, or the longer grow where
+// the crossed volumes' extinction bound mu at its midpoint allows SHADOW_STEP_TAU.
+fn longer_step(grow: f32, h: f32, mu: f32) -> f32 {
     if grow <= h {
         return h;
     }
-    let mu = majorant_at(x + (s + 0.5 * grow) * dir);
     if mu * grow <= SHADOW_STEP_TAU {
         return grow;
     }

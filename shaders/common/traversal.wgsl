@@ -1,5 +1,7 @@
-// Boxes, bricks and the sample grid along a ray. Twin: lumivol_core::traversal (the
-// loops over volumes, union_interval … empty_skip, are generated: `loops`).
+// Boxes, bricks and the sample grid along a ray, and the loops over the volumes.
+// Twin: lumivol_core::traversal. Every per-volume function takes the volume's slot
+// (0..scene.volume_count) at run time: all slots read the one brick pool, so one
+// pipeline serves every volume count.
 
 // The interval (t_enter, t_exit) in world mm where the ray is inside the index box
 // [lo, hi] of the volume with this index-from-world matrix; t_enter >= t_exit when it
@@ -46,26 +48,25 @@ fn next_sample(k: u32, start: f32, t_target: f32, t_max: f32, jitter: f32, step:
     return max(u32(max(ceil((t - start) / step - jitter), 0.0)), k + 1u);
 }
 
-#per_volume
 
 // Twin: lumivol_core::traversal::ray_box (the box, then the clip planes).
-fn ray_box_SLOT(origin: vec3f, dir: vec3f) -> vec2f {
-    let i = ray_box_index(volumes[SLOT].index_from_world, volumes[SLOT].box_lo, volumes[SLOT].box_hi, origin, dir);
-    return clip_interval_SLOT(origin, dir, i);
+fn ray_box(slot: u32, origin: vec3f, dir: vec3f) -> vec2f {
+    let i = ray_box_index(volumes[slot].index_from_world, volumes[slot].box_lo, volumes[slot].box_hi, origin, dir);
+    return clip_interval(slot, origin, dir, i);
 }
 
 // Where the ray enters this slot's kept part (its box and the kept side of its planes)
 // and the outward unit normal (world) of the face crossed there, as (t, n); t = -1 when
-// it misses that part or starts inside it. Written apart from ray_box_SLOT, which runs
+// it misses that part or starts inside it. Written apart from ray_box, which runs
 // at every empty shadow sub-step and needs no face. Twin:
 // lumivol_core::traversal::entry_face.
-fn entry_face_SLOT(origin: vec3f, dir: vec3f) -> vec4f {
+fn entry_face(slot: u32, origin: vec3f, dir: vec3f) -> vec4f {
     let none = vec4f(-1.0, 0.0, 0.0, 0.0);
-    let m = volumes[SLOT].index_from_world;
+    let m = volumes[slot].index_from_world;
     let o = (m * vec4f(origin, 1.0)).xyz;
     let d = (m * vec4f(dir, 0.0)).xyz;
-    let lo = volumes[SLOT].box_lo;
-    let hi = volumes[SLOT].box_hi;
+    let lo = volumes[slot].box_lo;
+    let hi = volumes[slot].box_hi;
     let flat = abs(d) < vec3f(1e-12);
     if any(flat & ((o < lo) | (o > hi))) {
         return none;
@@ -87,10 +88,10 @@ fn entry_face_SLOT(origin: vec3f, dir: vec3f) -> vec4f {
         face = vec3f(0.0, 0.0, -sign(d.z));
     }
     var t1 = min(min(far.x, far.y), far.z);
-    let g = volumes[SLOT].gradient_to_world * face;
+    let g = volumes[slot].gradient_to_world * face;
     var n = select(vec3f(0.0), g / length(g), length(g) > 0.0);
     // The planes unrolled, without a loop (llvmpipe's loops share one budget).
-    if (scene.clip_mask & (1u << u32(SLOT))) != 0u {
+    if volumes[slot].clipped != 0u {
         let c = plane_crossings(origin, dir);
         if c.blocked {
             return none;
@@ -121,43 +122,43 @@ fn entry_face_SLOT(origin: vec3f, dir: vec3f) -> vec4f {
     return none;
 }
 
-fn empty_distance_SLOT(x: vec3f, dir: vec3f) -> f32 {
-    let p = to_index_SLOT(x);
-    if !inside_SLOT(p) || !keeps_SLOT(x) {
-        let i = ray_box_SLOT(x, dir);
+fn empty_distance(slot: u32, x: vec3f, dir: vec3f) -> f32 {
+    let p = to_index(slot, x);
+    if !inside(slot, p) || !keeps(slot, x) {
+        let i = ray_box(slot, x, dir);
         return select(BIG, i.x, i.x < i.y);
     }
-    if majorant_lookup_SLOT(p) > 0.0 {
+    if majorant_lookup(slot, p) > 0.0 {
         return 0.0;
     }
-    let d = (volumes[SLOT].index_from_world * vec4f(dir, 0.0)).xyz;
-    return brick_exit(volumes[SLOT].dims, volumes[SLOT].bricks, p, d);
+    let d = (volumes[slot].index_from_world * vec4f(dir, 0.0)).xyz;
+    return brick_exit(volumes[slot].dims, volumes[slot].bricks, p, d);
 }
 
-fn volume_extinction_SLOT(x: vec3f) -> f32 {
-    let p = to_index_SLOT(x);
-    if !inside_SLOT(p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
+fn volume_extinction(slot: u32, x: vec3f) -> f32 {
+    let p = to_index(slot, x);
+    if !inside(slot, p) || majorant_lookup(slot, p) == 0.0 || !keeps(slot, x) {
         return 0.0;
     }
-    return classify_SLOT(sample_s_SLOT(p)).sigma;
+    return classify(slot, sample_s(slot, p)).sigma;
 }
 
 // (the unclamped windowed value, 1) where the volume may hold matter at x; (0, 0) in an
 // empty brick; (0, -1) outside its box or clipped away. Twin: traversal::VolumeValue.
-fn volume_value_SLOT(x: vec3f) -> vec2f {
-    let p = to_index_SLOT(x);
-    if !inside_SLOT(p) || !keeps_SLOT(x) {
+fn volume_value(slot: u32, x: vec3f) -> vec2f {
+    let p = to_index(slot, x);
+    if !inside(slot, p) || !keeps(slot, x) {
         return vec2f(0.0, -1.0);
     }
-    if majorant_lookup_SLOT(p) == 0.0 {
+    if majorant_lookup(slot, p) == 0.0 {
         return vec2f(0.0);
     }
-    return vec2f(sample_s_unclamped_SLOT(p), 1.0);
+    return vec2f(sample_s_unclamped(slot, p), 1.0);
 }
 
 // This volume's optical depth along the step s = (s0, s1) of the ray, its ends' values
-// a and b as volume_value_SLOT gives them, span its kept interval along the ray.
-fn step_depth_SLOT(origin: vec3f, dir: vec3f, span: vec2f, s: vec2f, a_in: vec2f, b_in: vec2f) -> f32 {
+// a and b as volume_value gives them, span its kept interval along the ray.
+fn volume_step_depth(slot: u32, origin: vec3f, dir: vec3f, span: vec2f, s: vec2f, a_in: vec2f, b_in: vec2f) -> f32 {
     let lo = max(s.x, span.x);
     let hi = min(s.y, span.y);
     if hi <= lo {
@@ -166,25 +167,113 @@ fn step_depth_SLOT(origin: vec3f, dir: vec3f, span: vec2f, s: vec2f, a_in: vec2f
     var a = a_in;
     var b = b_in;
     if lo > s.x || a.y < 0.0 {
-        a = vec2f(sample_s_unclamped_SLOT(to_index_SLOT(origin + lo * dir)), 1.0);
+        a = vec2f(sample_s_unclamped(slot, to_index(slot, origin + lo * dir)), 1.0);
     }
     if hi < s.y || b.y < 0.0 {
-        b = vec2f(sample_s_unclamped_SLOT(to_index_SLOT(origin + hi * dir)), 1.0);
+        b = vec2f(sample_s_unclamped(slot, to_index(slot, origin + hi * dir)), 1.0);
     }
     if a.y > 0.0 && b.y > 0.0 {
-        return (hi - lo) * mean_sigma_SLOT(a.x, b.x);
+        return (hi - lo) * mean_sigma(slot, a.x, b.x);
     }
-    let one_a = select(0.0, sigma_at_SLOT(a.x), a.y > 0.0);
-    let one_b = select(0.0, sigma_at_SLOT(b.x), b.y > 0.0);
+    let one_a = select(0.0, sigma_at(slot, a.x), a.y > 0.0);
+    let one_b = select(0.0, sigma_at(slot, b.x), b.y > 0.0);
     return (hi - lo) * 0.5 * (one_a + one_b);
 }
 
 // (extinction × albedo, extinction), per mm.
-fn volume_scattering_SLOT(x: vec3f) -> vec4f {
-    let p = to_index_SLOT(x);
-    if !inside_SLOT(p) || majorant_lookup_SLOT(p) == 0.0 || !keeps_SLOT(x) {
+fn volume_scattering(slot: u32, x: vec3f) -> vec4f {
+    let p = to_index(slot, x);
+    if !inside(slot, p) || majorant_lookup(slot, p) == 0.0 || !keeps(slot, x) {
         return vec4f(0.0);
     }
-    let m = classify_SLOT(sample_s_SLOT(p));
+    let m = classify(slot, sample_s(slot, p));
     return vec4f(m.albedo * m.sigma, m.sigma);
+}
+
+// The ray's interval through the union of the volumes' kept parts (t0 >= t1: none).
+fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {
+    var r = vec2f(BIG, -BIG);
+    for (var k = 0u; k < scene.volume_count; k++) {
+        let i = ray_box(k, origin, dir);
+        if i.x < i.y {
+            r = vec2f(min(r.x, i.x), max(r.y, i.y));
+        }
+    }
+    return r;
+}
+
+// Where the ray leaves the last of the volumes' kept parts (0: it meets none).
+fn last_exit(origin: vec3f, dir: vec3f) -> f32 {
+    var t = 0.0;
+    for (var k = 0u; k < scene.volume_count; k++) {
+        let i = ray_box(k, origin, dir);
+        if i.x < i.y {
+            t = max(t, i.y);
+        }
+    }
+    return t;
+}
+
+// The summed extinction (per mm) of all volumes at x.
+fn extinction_at(x: vec3f) -> f32 {
+    var sigma = 0.0;
+    for (var k = 0u; k < scene.volume_count; k++) {
+        sigma += volume_extinction(k, x);
+    }
+    return sigma;
+}
+
+// This volume's extinction bound (per mm) around x: its majorant brick's, 0 beyond
+// every brick's reach.
+fn volume_majorant(slot: u32, x: vec3f) -> f32 {
+    let p = to_index(slot, x);
+    return select(majorant_lookup(slot, p), 0.0, out_of_reach(volumes[slot].dims, p));
+}
+
+// The summed extinction bound (per mm) of all volumes around x.
+fn majorant_at(x: vec3f) -> f32 {
+    var mu = 0.0;
+    for (var k = 0u; k < scene.volume_count; k++) {
+        mu += volume_majorant(k, x);
+    }
+    return mu;
+}
+
+// The majorant segment's length (mm): scene.segment_mm, found on the CPU.
+fn segment_length() -> f32 {
+    return scene.segment_mm;
+}
+
+// (extinction × albedo, extinction) summed over all volumes at x, per mm.
+fn scattering_at(x: vec3f) -> vec4f {
+    var m = vec4f(0.0);
+    for (var k = 0u; k < scene.volume_count; k++) {
+        m += volume_scattering(k, x);
+    }
+    return m;
+}
+
+// How far (mm) from x along dir no volume can hold matter.
+fn empty_skip(x: vec3f, dir: vec3f) -> f32 {
+    var skip = BIG;
+    for (var k = 0u; k < scene.volume_count; k++) {
+        skip = min(skip, empty_distance(k, x, dir));
+        if skip == 0.0 {
+            break;
+        }
+    }
+    return skip;
+}
+
+// Every volume's entry face along the primary ray, into `faces`, and the range of
+// their distances into `face_range` (empty, BIG and -BIG, without any).
+fn entry_faces(origin: vec3f, dir: vec3f) {
+    face_range = vec2f(BIG, -BIG);
+    for (var k = 0u; k < scene.volume_count; k++) {
+        let f = entry_face(k, origin, dir);
+        faces[k] = f;
+        if f.x >= 0.0 {
+            face_range = vec2f(min(face_range.x, f.x), max(face_range.y, f.x));
+        }
+    }
 }

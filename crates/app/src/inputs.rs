@@ -18,7 +18,8 @@ pub struct SceneArgs {
     /// A scene file (.json), or volume files (.nii, .nii.gz, .nrrd, .nhdr, .raw with a
     /// sidecar) and folders holding a DICOM series.
     pub inputs: Vec<PathBuf>,
-    /// A built-in scene instead of files: mni (default when nothing is given), pair.
+    /// A built-in scene instead of files: mni (default when nothing is given), pair, or
+    /// tiles-N (N = 1, 2, 4, …, 64 volumes side by side).
     #[arg(long, value_name = "NAME")]
     pub demo: Option<String>,
     /// A clip plane through world point (px,py,pz) mm keeping the side its normal

@@ -6,6 +6,7 @@ mod compare_cmd;
 mod info_cmd;
 mod inputs;
 mod render_cmd;
+mod scale_cmd;
 mod study_cmd;
 mod view;
 
@@ -37,6 +38,8 @@ enum Command {
     Study(study_cmd::StudyArgs),
     /// Compare an EXR against a reference EXR: one JSON line of error measures.
     Compare(compare_cmd::CompareArgs),
+    /// Frame time against the number of volumes (the tiles-N demo): JSON lines and a chart.
+    Scale(scale_cmd::ScaleArgs),
 }
 
 fn main() -> ExitCode {
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         Some(Command::Render(a)) => render_cmd::run(a),
         Some(Command::Info(a)) => info_cmd::run(a),
         Some(Command::Compare(a)) => compare_cmd::run(a),
+        Some(Command::Scale(a)) => scale_cmd::run(a),
         Some(Command::Bench(a)) => bench_cmd::run(a),
         Some(Command::Study(a)) => study_cmd::run(a),
     };

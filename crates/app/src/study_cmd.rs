@@ -470,18 +470,23 @@ fn strip(gt_ms: &Image, gt_ss: &Image, imgs: &[(Method, Image)], path: &Path) ->
     Ok(grid.upscale(scale).save(path)?)
 }
 
-/// Error (relRMSE against multiple scattering) over frame time (log), one colour per
-/// method, and the Pareto front of all points.
-fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
-    use plotters::prelude::*;
+/// Registers egui's Ubuntu Light as the charts' sans-serif font (once).
+pub fn register_font() {
     static FONT: std::sync::Once = std::sync::Once::new();
     FONT.call_once(|| {
         let _ = plotters::style::register_font(
             "sans-serif",
-            FontStyle::Normal,
+            plotters::style::FontStyle::Normal,
             epaint_default_fonts::UBUNTU_LIGHT,
         );
     });
+}
+
+/// Error (relRMSE against multiple scattering) over frame time (log), one colour per
+/// method, and the Pareto front of all points.
+fn chart(rows: &[Row], scene: &str, path: &Path) -> Result<()> {
+    use plotters::prelude::*;
+    register_font();
     let pts: Vec<&Row> = rows
         .iter()
         .filter(|r| r.scene == scene && r.rel_ms.is_finite() && r.rel_ms > 0.0)

@@ -419,3 +419,53 @@ fn study_quick_runs_end_to_end() {
         "{again}"
     );
 }
+
+/// `scale` (needs an adapter: lavapipe in CI): one JSON line per count and method with
+/// its fields, the chart written; counts outside the tiles demo's and absurd frame
+/// counts are refused, and so is a tiles demo of such a count.
+#[test]
+fn scale_prints_a_line_per_count_and_method_and_draws_the_chart() {
+    let d = temp("scale");
+    let chart = d.join("volumes.png");
+    let o = lumivol(&[
+        "scale",
+        "--methods",
+        "phong",
+        "--counts",
+        "1,4",
+        "--size",
+        "16x12",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--chart",
+        chart.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines = stdout_json(&o);
+    assert_eq!(lines.len(), 2);
+    for (j, n) in lines.iter().zip([1, 4]) {
+        assert_eq!(j["volumes"], n);
+        assert_eq!(j["demo"], format!("tiles-{n}"));
+        assert_eq!(j["method"], "phong");
+        for f in [
+            "adapter",
+            "ms_median",
+            "ms_min",
+            "ms_max",
+            "timing",
+            "pipeline_ms",
+            "gpu_bytes",
+        ] {
+            assert!(!j[f].is_null(), "{f} in {j}");
+        }
+    }
+    assert!(std::fs::metadata(&chart).unwrap().len() > 1000);
+    assert_user_error(&lumivol(&["scale", "--counts", "3"]), "--counts: 3");
+    assert_user_error(&lumivol(&["scale", "--frames", "0"]), "--frames");
+    assert_user_error(
+        &lumivol(&["render", "--demo", "tiles-3", "--out", "x.png"]),
+        "tiles-3",
+    );
+}

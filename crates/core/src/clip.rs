@@ -148,7 +148,7 @@ pub fn plane_crossings(
 /// The part of the ray interval `t = (t_enter, t_exit)` (mm along `origin + t·dir`) that
 /// lies on the kept side of every plane (`equation`s of [`ClipPlane::equation`]); empty
 /// (enter ≥ exit) when none does. The kept region is an intersection of half-spaces, so
-/// along a ray it is one interval. Twin: clip.wgsl `clip_interval_SLOT`.
+/// along a ray it is one interval. Twin: clip.wgsl `clip_interval`.
 #[inline]
 pub fn clip_interval(planes: &[Vec4], origin: Vec3, dir: Vec3, t: (f32, f32)) -> (f32, f32) {
     plane_crossings(planes, origin, dir).fold(t, |(t0, t1), c| match c {

@@ -7,6 +7,9 @@
 //! - `pair`: a Marschner–Lobb field and an ellipsoidal shell, two procedural volumes
 //!   with different spacings, a rotation, one flipped axis and an offset, intersecting
 //!   in world space.
+//! - `tiles-N`, N = 1, 2, 4, …, 64: one 64³ Marschner–Lobb field cut into N disjoint
+//!   volumes side by side across the view ([`tiles_scene`]), the same image for every
+//!   N: what frame time costs per volume when each pixel meets about one.
 
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -19,7 +22,10 @@ use crate::transfer::{ControlPoint, TransferFunction};
 use crate::volume::{VolumeData, Voxels};
 
 /// The names [`demo_scene`] knows; the first is the default.
-pub const DEMOS: &[&str] = &["mni", "pair"];
+pub const DEMOS: &[&str] = &["mni", "pair", "tiles-N"];
+
+/// The volume counts of the `tiles-N` demo ([`tiles_scene`]).
+pub const TILE_COUNTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];
 
 /// The built-in scene `name`.
 pub fn demo_scene(name: &str) -> Result<Scene> {
@@ -32,6 +38,16 @@ pub fn demo_scene(name: &str) -> Result<Scene> {
             "--demo",
             "the mni demo's data needs lumivol-core's io feature",
         )),
+        other if other.starts_with("tiles-") => {
+            let n = other["tiles-".len()..].parse::<u32>().ok();
+            match n.filter(|n| TILE_COUNTS.contains(n)) {
+                Some(n) => Ok(tiles_scene(n)),
+                None => Err(Error::invalid(
+                    "--demo",
+                    format!("{other:?}: the tiles demo takes N in {TILE_COUNTS:?}"),
+                )),
+            }
+        }
         other => Err(Error::invalid(
             "--demo",
             format!("unknown demo {other:?}; known demos: {}", DEMOS.join(", ")),
@@ -66,6 +82,54 @@ pub fn marschner_lobb_volume(n: u32, spacing: f32) -> VolumeData {
     VolumeData::new("marschner-lobb", [n; 3], Voxels::F32(v), affine).expect("valid demo volume")
 }
 
+/// The `tiles-N` demo: a 64³ Marschner–Lobb field (1 mm voxels, f32) cut along x and
+/// y into `n` (a [`TILE_COUNTS`] value) volumes of equal size, each with its own voxels
+/// and affine, seen along −z so that they tile the view side by side and each pixel
+/// meets about one. The pair's transfer function and light.
+pub fn tiles_scene(n: u32) -> Scene {
+    const N: u32 = 64;
+    let field = marschner_lobb_volume(N, 1.0);
+    let Voxels::F32(all) = &field.voxels else {
+        unreachable!("marschner_lobb_volume is f32")
+    };
+    // 2^k tiles: x takes the odd halvings, y the even ones (8 × 8 at 64).
+    let k = n.trailing_zeros();
+    let (nx, ny) = (1u32 << k.div_ceil(2), 1u32 << (k / 2));
+    let (w, h) = (N / nx, N / ny);
+    let c = (N as f32 - 1.0) / 2.0;
+    let mut volumes = Vec::new();
+    for ty in 0..ny {
+        for tx in 0..nx {
+            let mut v = Vec::with_capacity((w * h * N) as usize);
+            for z in 0..N {
+                for y in ty * h..(ty + 1) * h {
+                    let row = ((z * N + y) * N) as usize;
+                    v.extend_from_slice(
+                        &all[row + (tx * w) as usize..row + ((tx + 1) * w) as usize],
+                    );
+                }
+            }
+            let origin = Vec3::new((tx * w) as f32 - c, (ty * h) as f32 - c, -c);
+            let data = VolumeData::new(
+                format!("tile-{tx}-{ty}"),
+                [w, h, N],
+                Voxels::F32(v),
+                Mat4::from_translation(origin),
+            )
+            .expect("valid tile");
+            let mut sv = SceneVolume::new(Arc::new(data), pair_field_tf());
+            sv.window = [0.0, 1.0];
+            volumes.push(sv);
+        }
+    }
+    let mut scene = Scene::with_auto_camera(volumes);
+    let (lo, hi) = scene.world_bounds().expect("has volumes");
+    scene.camera = crate::camera::Camera::framing(lo, hi, Vec3::Z, scene.camera.fov_y_deg);
+    scene.camera.up = [0.0, 1.0, 0.0];
+    scene.light.direction = [0.5, -0.3, 0.8];
+    scene
+}
+
 /// An ellipsoidal shell of u8 voxels (peak 220) filling `dims`, placed with its x axis
 /// flipped, anisotropic `spacing` (mm) and its centre at `centre` (mm).
 pub fn shell_volume(dims: [u32; 3], spacing: Vec3, centre: Vec3) -> VolumeData {
@@ -91,20 +155,16 @@ pub fn shell_volume(dims: [u32; 3], spacing: Vec3, centre: Vec3) -> VolumeData {
     VolumeData::new("shell", dims, Voxels::U8(v), affine).expect("valid demo volume")
 }
 
-fn pair_scene() -> Scene {
-    let ml = Arc::new(marschner_lobb_volume(64, 1.25));
-    let shell = Arc::new(shell_volume(
-        [56, 48, 60],
-        Vec3::new(1.4, 1.6, 1.3),
-        Vec3::new(25.0, 10.0, 5.0),
-    ));
+/// The pair demo's transfer function for the Marschner–Lobb field: a thin orange shell
+/// at s = 0.5.
+fn pair_field_tf() -> TransferFunction {
     let cp = |s, color, opacity, scatter| ControlPoint {
         s,
         color,
         opacity,
         scatter,
     };
-    let ml_tf = TransferFunction::new(
+    TransferFunction::new(
         vec![
             cp(0.0, [0.0; 3], 0.0, 0.0),
             cp(0.42, [0.95, 0.6, 0.3], 0.0, 0.3),
@@ -114,8 +174,17 @@ fn pair_scene() -> Scene {
         ],
         1.0,
     )
-    .expect("valid demo TF");
-    let mut a = SceneVolume::new(ml, ml_tf);
+    .expect("valid demo TF")
+}
+
+fn pair_scene() -> Scene {
+    let ml = Arc::new(marschner_lobb_volume(64, 1.25));
+    let shell = Arc::new(shell_volume(
+        [56, 48, 60],
+        Vec3::new(1.4, 1.6, 1.3),
+        Vec3::new(25.0, 10.0, 5.0),
+    ));
+    let mut a = SceneVolume::new(ml, pair_field_tf());
     a.window = [0.0, 1.0];
     let mut b = SceneVolume::new(
         shell,

@@ -5,7 +5,7 @@ use glam::Vec3;
 use crate::prepared::PreparedVolume;
 
 /// Central differences of `s` in index space at index coordinates `p`, one voxel apart
-/// (units: per voxel). Twin of `gradient_index_SLOT` in `shaders/common/volume.wgsl`.
+/// (units: per voxel). Twin of `gradient_index` in `shaders/common/gradient.wgsl`.
 #[inline]
 pub fn gradient_index(vol: &PreparedVolume, p: Vec3) -> Vec3 {
     let d = |e: Vec3| vol.sample_s(p + e) - vol.sample_s(p - e);

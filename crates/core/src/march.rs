@@ -229,8 +229,7 @@ pub const CUT_PROBE_MM: f32 = 1e-3;
 /// the most extinction at `t` (whose lit layer the step's light is). `None` as well when
 /// the matter in front of that face, seen at the step's front (`sigma_prev`) and just in
 /// front of the face, holds more than [`THICK_STEP_TAU`] optical depths: the step is
-/// then integrated whole. Twin: the generated `sample_point`'s `cut`
-/// (lumivol_render::shader).
+/// then integrated whole. Twin: march.wgsl `cut_face`.
 pub fn cut_face(
     scene: &PreparedScene,
     marched: &MarchRay,

@@ -13,8 +13,8 @@ use crate::camera::Ray;
 use crate::prepared::PreparedScene;
 use crate::source::LightSample;
 use crate::traversal::{
-    VolumeValue, empty_skip, majorant_at, ray_box, scattering_at, segment_length, step_depth,
-    volume_value,
+    VolumeValue, empty_distance, ray_box, scattering_at, segment_length, volume_majorant,
+    volume_step_depth, volume_value,
 };
 
 /// Optical depth of the first shadow sub-step in matter of the starting point's
@@ -46,36 +46,43 @@ pub const AO_DIRECTIONS: [[f32; 3]; 6] = [
 /// a ray reaches 63 mm with 6 samples. Fixed in mm, so no step setting changes them.
 pub const AO_SEGMENTS: [f32; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
 
-/// One volume seen from a shadow ray: where along the ray it keeps matter, and its value
+/// One volume a shadow ray crosses: where along the ray it keeps matter, and its value
 /// at the ray's last point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct ShadowSpan {
-    /// The ray's interval (mm) inside the volume's kept part ([`ray_box`]; `(0, 0)` when
-    /// it never enters it).
+    /// The volume's place in the scene.
+    volume: usize,
+    /// The ray's interval (mm) inside the volume's kept part ([`ray_box`]).
     span: (f32, f32),
     /// The volume's unclamped windowed value at the last point ([`volume_value`]).
     end: VolumeValue,
 }
 
-/// Every volume's spans, on the stack for the GPU's 8 volumes or fewer.
+/// The spans of the volumes a shadow ray crosses, on the stack for 8 or fewer.
 type Spans = SmallVec<[ShadowSpan; 8]>;
 
-/// Every volume's [`ShadowSpan`] for a shadow ray starting at `ray.origin`, and the
-/// ray's last exit (mm; 0 when it meets no volume).
+/// The [`ShadowSpan`] of each volume a shadow ray starting at `ray.origin` crosses, in
+/// scene order, and the ray's last exit (mm; 0 when it meets no volume). The ray's
+/// steps visit these only: a volume it never enters holds none of its matter and bounds
+/// none of its steps (the kernel loops over these, not over all volumes).
 fn shadow_spans(scene: &PreparedScene, ray: &Ray) -> (Spans, f32) {
-    let spans: Spans = (scene.volumes.iter())
-        .map(|v| ShadowSpan {
-            span: ray_box(v, ray).unwrap_or((0.0, 0.0)),
-            end: volume_value(v, ray.origin),
+    let spans: Spans = (scene.volumes.iter().enumerate())
+        .filter_map(|(volume, v)| {
+            ray_box(v, ray).map(|span| ShadowSpan {
+                volume,
+                span,
+                end: volume_value(v, ray.origin),
+            })
         })
         .collect();
     let exit = spans.iter().fold(0.0f32, |m, s| m.max(s.span.1));
     (spans, exit)
 }
 
-/// The summed optical depth of all volumes along the shadow step `[s0, s1]` (mm along
-/// `ray`, [`step_depth`]), each volume's value moved on to the step's end; and whether
-/// any volume may hold matter there (when none does, empty-space skipping may jump).
+/// The summed optical depth of the crossed volumes along the shadow step `[s0, s1]` (mm
+/// along `ray`, [`volume_step_depth`]), each volume's value moved on to the step's end;
+/// and whether any of them may hold matter there (when none does, empty-space skipping
+/// may jump).
 fn shadow_step(
     scene: &PreparedScene,
     ray: &Ray,
@@ -84,9 +91,10 @@ fn shadow_step(
 ) -> (f32, bool) {
     let x = ray.origin + s1 * ray.dir;
     let (mut tau, mut matter) = (0.0f32, false);
-    for (v, sp) in scene.volumes.iter().zip(spans.iter_mut()) {
+    for sp in spans.iter_mut() {
+        let v = &scene.volumes[sp.volume];
         let b = volume_value(v, x);
-        tau += step_depth(v, ray, sp.span, (s0, s1), (sp.end, b));
+        tau += volume_step_depth(v, ray, sp.span, (s0, s1), (sp.end, b));
         matter |= matches!(b, VolumeValue::At(_));
         sp.end = b;
     }
@@ -98,7 +106,7 @@ fn shadow_step(
 /// the extinction (per mm) at `x`: the first sub-step is `SHADOW_START_TAU/σ` long and
 /// the sub-steps double up to the shadow step, and far away they may grow further where
 /// the majorant allows ([`longer_step`]). Each step's depth is pre-integrated from
-/// the values at its ends (`traversal::step_depth`), so dense matter thinner than a step, and a
+/// the values at its ends (`traversal::volume_step_depth`), so dense matter thinner than a step, and a
 /// clip plane or box face inside one, count as much as they would at any step length.
 pub fn shadow_depth(
     scene: &PreparedScene,
@@ -129,8 +137,8 @@ pub fn shadow_depth(
         if !matter && scene.settings.empty_space_skipping {
             // Every volume is outside, clipped or in an empty brick at the step's end;
             // the values stay, and a volume whose kept part starts where the jump
-            // lands reads `Out` there, which `step_depth` fetches at its face.
-            next += empty_skip(scene, ray.origin + next * dir, dir);
+            // lands reads `Out` there, which `volume_step_depth` fetches at its face.
+            next += crossed_empty_skip(scene, &spans, ray.origin + next * dir, dir);
         }
         if next <= s {
             break;
@@ -143,7 +151,12 @@ pub fn shadow_depth(
         } else {
             ds
         };
-        h = longer_step(scene, &ray, s, (2.0 * h).min(most), grow_cap);
+        let (grow, want) = ((SHADOW_STEP_GROWTH * s).min(grow_cap), (2.0 * h).min(most));
+        let mu = match grow > want {
+            true => crossed_majorant(scene, &spans, ray.origin + (s + 0.5 * grow) * dir),
+            false => 0.0,
+        };
+        h = longer_step(grow, want, mu);
     }
     tau
 }
@@ -157,22 +170,42 @@ pub const SHADOW_STEP_GROWTH: f32 = 0.1;
 /// step: with the bound `μ` of the majorant grids around the step, `μ·h ≤` this.
 pub const SHADOW_STEP_TAU: f32 = 0.25;
 
-/// The shadow ray's next step from `s` mm: `h` (the shadow step's rule), or longer far
-/// from the start, up to `SHADOW_STEP_GROWTH·s`, `cap` and `SHADOW_STEP_TAU/μ`, with `μ`
-/// the summed extinction bound at the longer step's midpoint: so a step that may hold
-/// dense matter is never lengthened. `cap` is the shorter of [`DIFFUSE_STEP_FACTOR`]
-/// shadow steps (so a finer shadow step still refines the whole ray, and its depth
-/// converges as the step shrinks) and the majorant segment, over which the bound holds.
-fn longer_step(scene: &PreparedScene, ray: &Ray, s: f32, h: f32, cap: f32) -> f32 {
-    let grow = (SHADOW_STEP_GROWTH * s).min(cap);
+/// The shadow ray's next step: `h` (the shadow step's rule), or the longer `grow`
+/// (`SHADOW_STEP_GROWTH·s` from the start, at most `cap`: see [`shadow_depth`]) as far
+/// as `SHADOW_STEP_TAU/μ` allows, with `μ` the summed extinction bound of the crossed
+/// volumes at the longer step's midpoint: so a step that may hold dense matter is never
+/// lengthened. `cap` is the shorter of [`DIFFUSE_STEP_FACTOR`] shadow steps (so a finer
+/// shadow step still refines the whole ray, and its depth converges as the step
+/// shrinks) and the majorant segment, over which the bound holds.
+pub fn longer_step(grow: f32, h: f32, mu: f32) -> f32 {
     if grow <= h {
         return h;
     }
-    let mu = majorant_at(scene, ray.origin + (s + 0.5 * grow) * ray.dir);
     match mu * grow <= SHADOW_STEP_TAU {
         true => grow,
         false => h.max(SHADOW_STEP_TAU / mu).min(grow),
     }
+}
+
+/// The summed extinction bound (per mm) at `x` of the volumes a shadow ray crosses.
+fn crossed_majorant(scene: &PreparedScene, spans: &[ShadowSpan], x: Vec3) -> f32 {
+    spans
+        .iter()
+        .map(|sp| volume_majorant(&scene.volumes[sp.volume], x))
+        .sum()
+}
+
+/// [`crate::traversal::empty_skip`] over the volumes a shadow ray crosses: how far (mm)
+/// from `x` along `dir` none of them can hold matter.
+fn crossed_empty_skip(scene: &PreparedScene, spans: &[ShadowSpan], x: Vec3, dir: Vec3) -> f32 {
+    let mut skip = f32::INFINITY;
+    for sp in spans {
+        skip = skip.min(empty_distance(&scene.volumes[sp.volume], x, dir));
+        if skip == 0.0 {
+            break;
+        }
+    }
+    skip
 }
 
 /// The light of every shadowed method at world point `x` (extinction `sigma` there): the

@@ -261,7 +261,7 @@ pub fn opacity_to_extinction(alpha: f32, reference_mm: f32) -> f32 {
 }
 
 /// Looks up the LUT at `s ∈ [0,1]` with linear interpolation between entries (the
-/// twin of `classify_SLOT` in `shaders/common/volume.wgsl`). `density` scales extinction.
+/// twin of `classify` in `shaders/common/transfer.wgsl`). `density` scales extinction.
 #[inline]
 pub fn classify(lut: &Lut, s: f32, density: f32) -> Material {
     let x = s.clamp(0.0, 1.0) * (LUT_SIZE - 1) as f32;

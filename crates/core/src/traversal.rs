@@ -29,7 +29,7 @@ pub fn ray_box(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, f32)> {
 /// there: the box face or plane crossed last. `None` when the ray misses that part or
 /// starts inside it. Matter cut by such a face ends there, whatever its gradient says,
 /// so the march starts the matter there and takes the face's half-space ratio (`march::cut_face`).
-/// Twin: traversal.wgsl `entry_face_SLOT`.
+/// Twin: traversal.wgsl `entry_face`.
 pub fn entry_face(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, Vec3)> {
     let (t0, t1, face) = box_span(vol, ray)?;
     // Normals go from index to world space by the gradient's matrix.
@@ -45,8 +45,8 @@ pub fn entry_face(vol: &PreparedVolume, ray: &Ray) -> Option<(f32, Vec3)> {
     (t0 > 0.0 && t0 < t1).then_some(entry)
 }
 
-/// [`entry_face`] of every visible volume, in scene order. Twin: the generated
-/// `entry_faces` (lumivol_render::shader), which fills the kernel's `faces`.
+/// [`entry_face`] of every visible volume, in scene order. Twin: traversal.wgsl
+/// `entry_faces`, which fills the kernel's `faces`.
 pub fn entry_faces(scene: &PreparedScene, ray: &Ray) -> Vec<Option<(f32, Vec3)>> {
     scene.volumes.iter().map(|v| entry_face(v, ray)).collect()
 }
@@ -147,7 +147,7 @@ pub fn volume_value(vol: &PreparedVolume, x: Vec3) -> VolumeValue {
 /// empty-space jump that landed on the face). Where an end lies in an empty brick, half
 /// the other end's extinction.
 #[inline]
-pub fn step_depth(
+pub fn volume_step_depth(
     vol: &PreparedVolume,
     ray: &Ray,
     span: (f32, f32),
@@ -286,16 +286,17 @@ pub fn segment_length(scene: &PreparedScene) -> f32 {
 
 /// The summed extinction bound (per mm) of all volumes around world point `x`.
 pub fn majorant_at(scene: &PreparedScene, x: Vec3) -> f32 {
-    scene
-        .volumes
-        .iter()
-        .map(|v| {
-            let p = v.to_index(x);
-            if MajorantGrid::out_of_reach(v.data.dims, p) {
-                0.0
-            } else {
-                v.majorant.lookup(p)
-            }
-        })
-        .sum()
+    scene.volumes.iter().map(|v| volume_majorant(v, x)).sum()
+}
+
+/// Volume `vol`'s extinction bound (per mm) around world point `x`: its majorant brick's,
+/// 0 beyond every brick's reach.
+#[inline]
+pub fn volume_majorant(vol: &PreparedVolume, x: Vec3) -> f32 {
+    let p = vol.to_index(x);
+    if MajorantGrid::out_of_reach(vol.data.dims, p) {
+        0.0
+    } else {
+        vol.majorant.lookup(p)
+    }
 }

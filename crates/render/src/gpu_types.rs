@@ -10,10 +10,10 @@ use lumivol_core::pool::{POOL_BRICK, Page};
 use lumivol_core::prepared::PreparedVolume;
 use lumivol_core::transfer::LUT_SIZE;
 
-/// Volume slots per frame. Every slot reads the one brick-pool atlas, but each volume
-/// count is still its own specialised pipeline (see `shaders/common/volume.wgsl`), and
-/// the uniform array of volume records is this long.
-pub const MAX_VOLUMES: usize = 8;
+/// Volume slots per frame: the length of the uniform array of volume records (224
+/// bytes each). Every slot reads the one brick-pool atlas, and one pipeline per method
+/// serves any count up to this.
+pub const MAX_VOLUMES: usize = 64;
 
 /// The page-table entry (`pages` in bindings.wgsl) of brick `brick` at `page`: xyz
 /// the atlas texel coordinate of index point (0, 0, 0) as the brick's slot places it,
@@ -56,8 +56,7 @@ pub struct SceneUniform {
     pub samples_per_pass: u32,
     /// [`Scene::max_albedo`]: where L2's shadow ray stops (`l2::ms_tau_stop`).
     pub max_albedo: f32,
-    /// Bit `i` set: the clip planes cut the volume in slot `i`.
-    pub clip_mask: u32,
+    pub _pad_clip: u32,
     /// The path tracer's scattering events per path (0: unlimited); set per frame by
     /// [`crate::Renderer::accumulate_path`].
     pub max_depth: u32,
@@ -72,7 +71,9 @@ pub struct SceneUniform {
     /// 1: a march frame joins the running average of jittered frames; set per frame by
     /// [`crate::Renderer::refine`].
     pub refining: u32,
-    pub _pad3: u32,
+    /// The majorant segment's length, mm ([`lumivol_core::traversal::segment_length`]);
+    /// set with the volumes.
+    pub segment_mm: f32,
 }
 
 // `shaders/common/clip.wgsl` tests the planes unrolled, four of them.
@@ -102,7 +103,8 @@ pub struct VolumeUniform {
     pub page_offset: u32,
     /// See `box_lo`.
     pub box_hi: [f32; 3],
-    pub _pad_hi: f32,
+    /// 1 where the scene's clip planes cut the volume ([`PreparedVolume::clip`]).
+    pub clipped: u32,
     /// Its brick grid in the pool ([`lumivol_core::pool::pool_bricks`]).
     pub pool_bricks: [u32; 3],
     pub _pad_pool: u32,
@@ -166,7 +168,7 @@ impl SceneUniform {
             empty_space_skipping: s.empty_space_skipping as u32,
             samples_per_pass: u32::MAX,
             max_albedo: scene.max_albedo(),
-            clip_mask: clip_mask(scene),
+            _pad_clip: 0,
             max_depth: 0,
             pattern,
             clip_planes: clip_planes(&scene.clip_planes),
@@ -176,18 +178,9 @@ impl SceneUniform {
                 ToneMap::Clamp => 1,
             },
             refining: 0,
-            _pad3: 0,
+            segment_mm: f32::INFINITY,
         }
     }
-}
-
-/// Bit `i` set where visible volume `i` (its slot) is cut by the clip planes.
-fn clip_mask(scene: &Scene) -> u32 {
-    let visible = scene.volumes.iter().filter(|v| v.visible);
-    visible
-        .enumerate()
-        .filter(|(_, v)| v.clipped)
-        .fold(0, |m, (i, _)| m | 1 << i)
 }
 
 /// The planes' equations, padded with planes that keep everything.
@@ -235,7 +228,7 @@ impl VolumeUniform {
             box_lo: vol.box_lo.to_array(),
             page_offset: pool.page_offset,
             box_hi: vol.box_hi.to_array(),
-            _pad_hi: 0.0,
+            clipped: !vol.clip.is_empty() as u32,
             pool_bricks: pool.bricks,
             _pad_pool: 0,
             pool_inv_size: pool.atlas.map(|s| 1.0 / s as f32),
@@ -254,7 +247,7 @@ mod tests {
 
     /// The span and `(member, offset)` list of WGSL struct `name`, as naga lays it out.
     fn wgsl_struct(name: &str) -> (u32, Vec<(String, u32)>) {
-        let src = compose(Method::L2, OutputFormat::Rgba32Float, 1);
+        let src = compose(Method::L2, OutputFormat::Rgba32Float);
         let module = naga::front::wgsl::parse_str(&src).unwrap();
         let ty = module
             .types
@@ -300,14 +293,14 @@ mod tests {
                 height, cam_up, volume_count, light_dir, step_mm, irradiance, shadow_step_mm,
                 ambient, hg_g, seed, early_termination, max_scatter_samples,
                 scatter_radius_mm, surface_gradient, specular, shininess,
-                empty_space_skipping, samples_per_pass, max_albedo, clip_mask, max_depth, pattern, clip_planes, exposure_scale, tone_map, refining),
+                empty_space_skipping, samples_per_pass, max_albedo, max_depth, pattern, clip_planes, exposure_scale, tone_map, refining, segment_mm),
         );
         assert_layout(
             "Volume",
             size_of::<VolumeUniform>(),
             offsets!(VolumeUniform: index_from_world, gradient_to_world, dims, density,
                 tex_scale, tex_offset, majorant_offset, lut_offset, bricks, reach_mm, box_lo,
-                page_offset, box_hi, pool_bricks, pool_inv_size),
+                page_offset, box_hi, clipped, pool_bricks, pool_inv_size),
         );
         let (span, _) = wgsl_struct("MarchState");
         assert_eq!(span as u64, crate::renderer::MARCH_STATE_BYTES);

@@ -34,12 +34,18 @@ pub struct MarchBounds {
 
 impl MarchBounds {
     /// The most loop iterations one primary sample of `method` can take (shadow ray,
-    /// ambient occlusion, the cells of a thick step, scatter samples and the sample itself), as
-    /// the 8 lanes of a llvmpipe SIMD group run their loops together.
+    /// ambient occlusion, the cells of a thick step, scatter samples, the sample itself
+    /// and the loops over the volumes inside each of them), as the 8 lanes of a
+    /// llvmpipe SIMD group run their loops together.
     pub fn iterations_per_sample(&self, method: Method) -> u64 {
+        let v = self.volumes.max(1) as u64;
+        let cells = THICK_STEP_CELLS as u64;
+        let bisections = ENTRY_MAX_BISECTIONS as u64;
         // The sample, the cells of a step whose extinction changes, their two searches
-        // (the median, a face) and a face's bisection.
-        let mut n = 1 + 3 * THICK_STEP_CELLS as u64 + ENTRY_MAX_BISECTIONS as u64;
+        // (the median, a face) and a face's bisection; over the volumes: three gathers,
+        // the cut's faces, its candidates and its two extinctions, one extinction per
+        // cell and per bisection, the empty skip, and the emission of all but one.
+        let mut n = 1 + 3 * cells + bisections + v * (3 + 4 + cells + bisections + 1) + (v - 1);
         if method.shadows() {
             let ds = self.shadow_step_mm as f64;
             let reach = (self.diagonal_mm as f64 / ds).ceil() + 1.0;
@@ -48,11 +54,15 @@ impl MarchBounds {
                 .log2()
                 .ceil();
             let substeps = (reach + fine).min(u32::MAX as f64) as u64;
-            let ao = AO_DIRECTIONS.len() * (1 + AO_SEGMENTS.len());
-            n += substeps + ao as u64;
+            // The shadow ray takes its first crossed volume outside its loops: per
+            // sub-step the other crossed volumes' steps, bounds and empty skips; the
+            // boxes and first values once per ray; per ambient segment every volume.
+            let shadow = substeps.saturating_mul(1 + 3 * (v - 1)) + 2 * v;
+            let ao = AO_DIRECTIONS.len() as u64 * (1 + AO_SEGMENTS.len() as u64 * (1 + v));
+            n = n.saturating_add(shadow + ao);
         }
         if method.uses_scatter_samples() {
-            n += MAX_SCATTER_SAMPLES as u64 * self.volumes as u64;
+            n += MAX_SCATTER_SAMPLES as u64 * v;
         }
         n
     }

@@ -122,7 +122,7 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     layouts: HashMap<OutputFormat, (wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
-    pipelines: HashMap<(Kernel, OutputFormat, usize), wgpu::ComputePipeline>,
+    pipelines: HashMap<(Kernel, OutputFormat), wgpu::ComputePipeline>,
     sampler: wgpu::Sampler,
     /// The last frame's count of rays a driver cut short (`cut_rays` in bindings.wgsl).
     cut_rays: wgpu::Buffer,
@@ -254,15 +254,22 @@ impl Renderer {
         let same = content.len() == self.content.len()
             && content.iter().zip(&self.content).all(|(a, b)| a.same(b));
         if let (true, Some(b)) = (same, self.buffers.as_mut()) {
+            let segment_mm = b.uniform.segment_mm;
             b.uniform = SceneUniform::new(scene, b.uniform.volume_count);
-            // A crop only moves the volume records' boxes: no table depends on it.
+            b.uniform.segment_mm = segment_mm;
+            // A crop or a plane only changes the volume records' boxes and clip flags:
+            // no table depends on them.
             let visible = scene.volumes.iter().filter(|v| v.visible);
             let mut moved = false;
             for (record, v) in b.records.iter_mut().zip(visible) {
                 let (lo, hi) = v.index_box();
-                moved |= record.box_lo != lo.to_array() || record.box_hi != hi.to_array();
+                let clipped = (v.clipped && !scene.clip_planes.is_empty()) as u32;
+                moved |= record.box_lo != lo.to_array()
+                    || record.box_hi != hi.to_array()
+                    || record.clipped != clipped;
                 record.box_lo = lo.to_array();
                 record.box_hi = hi.to_array();
+                record.clipped = clipped;
             }
             if moved {
                 self.queue
@@ -325,7 +332,8 @@ impl Renderer {
                     usage,
                 })
         };
-        let uniform = SceneUniform::new(scene, prepared.volumes.len() as u32);
+        let mut uniform = SceneUniform::new(scene, prepared.volumes.len() as u32);
+        uniform.segment_mm = lumivol_core::traversal::segment_length(&prepared);
         let (lo, hi) = scene.world_bounds().expect("validated: has volumes");
         let bounds = MarchBounds {
             diagonal_mm: (hi - lo).length(),
@@ -702,8 +710,7 @@ impl Renderer {
         }
         self.queue
             .write_buffer(&b.scene, 0, bytemuck::bytes_of(&uniform));
-        let count = b.uniform.volume_count as usize;
-        let pipeline = self.pipeline(kernel, out, count).clone();
+        let pipeline = self.pipeline(kernel, out).clone();
         let (layout, _) = &self.layouts[&out];
         let b = self.buffers.as_ref().expect("checked above");
         let mut entries = vec![
@@ -899,21 +906,14 @@ impl Renderer {
         map_read(&self.device, buffer)
     }
 
-    /// Builds `method`'s pipeline writing `out` for the current scene's volume count, if
-    /// it is not built yet, and returns the wall milliseconds that took (0 when it was):
-    /// the first frame's compile, which every later frame of that volume count skips.
+    /// Builds `method`'s pipeline writing `out`, if it is not built yet, and returns the
+    /// wall milliseconds that took (0 when it was): the first frame's compile, which
+    /// every later frame skips, whatever its scene (one pipeline serves every volume
+    /// count).
     pub fn prepare(&mut self, method: Method, out: OutputFormat) -> Result<f64, RenderError> {
-        let count = self
-            .buffers
-            .as_ref()
-            .ok_or(RenderError::NoScene)?
-            .uniform
-            .volume_count;
         let start = Instant::now();
-        let built = self
-            .pipelines
-            .contains_key(&(Kernel::March(method), out, count as usize));
-        self.pipeline(Kernel::March(method), out, count as usize);
+        let built = self.pipelines.contains_key(&(Kernel::March(method), out));
+        self.pipeline(Kernel::March(method), out);
         self.wait()?;
         Ok(if built {
             0.0
@@ -922,34 +922,27 @@ impl Renderer {
         })
     }
 
-    fn pipeline(
-        &mut self,
-        kernel: Kernel,
-        out: OutputFormat,
-        volumes: usize,
-    ) -> &wgpu::ComputePipeline {
+    fn pipeline(&mut self, kernel: Kernel, out: OutputFormat) -> &wgpu::ComputePipeline {
         if !self.layouts.contains_key(&out) {
             let l = layouts(&self.device, out);
             self.layouts.insert(out, l);
         }
         let (_, pipeline_layout) = &self.layouts[&out];
         let device = &self.device;
-        self.pipelines
-            .entry((kernel, out, volumes))
-            .or_insert_with(|| {
-                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(kernel.name()),
-                    source: wgpu::ShaderSource::Wgsl(compose(kernel, out, volumes).into()),
-                });
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(kernel.name()),
-                    layout: Some(pipeline_layout),
-                    module: &module,
-                    entry_point: Some("main"),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
+        self.pipelines.entry((kernel, out)).or_insert_with(|| {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(kernel.name()),
+                source: wgpu::ShaderSource::Wgsl(compose(kernel, out).into()),
+            });
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(kernel.name()),
+                layout: Some(pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
             })
+        })
     }
 }
 
@@ -1119,7 +1112,7 @@ mod tests {
     #[test]
     fn layout_matches_the_wgsl_bindings() {
         for out in [OutputFormat::Rgba32Float, OutputFormat::Rgba8Unorm] {
-            let src = compose(Method::L1, out, MAX_VOLUMES);
+            let src = compose(Method::L1, out);
             let module = naga::front::wgsl::parse_str(&src).unwrap();
             let mut wgsl: Vec<(u32, &str)> = module
                 .global_variables
