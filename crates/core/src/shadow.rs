@@ -13,7 +13,7 @@ use crate::camera::Ray;
 use crate::prepared::PreparedScene;
 use crate::source::LightSample;
 use crate::traversal::{
-    VolumeValue, empty_distance, ray_box, scattering_at, segment_length, volume_majorant,
+    VolumeValue, empty_skip_of, ray_box, scattering_at, segment_length, volume_majorant,
     volume_step_depth, volume_value,
 };
 
@@ -198,14 +198,7 @@ fn crossed_majorant(scene: &PreparedScene, spans: &[ShadowSpan], x: Vec3) -> f32
 /// [`crate::traversal::empty_skip`] over the volumes a shadow ray crosses: how far (mm)
 /// from `x` along `dir` none of them can hold matter.
 fn crossed_empty_skip(scene: &PreparedScene, spans: &[ShadowSpan], x: Vec3, dir: Vec3) -> f32 {
-    let mut skip = f32::INFINITY;
-    for sp in spans {
-        skip = skip.min(empty_distance(&scene.volumes[sp.volume], x, dir));
-        if skip == 0.0 {
-            break;
-        }
-    }
-    skip
+    empty_skip_of(spans.iter().map(|sp| &scene.volumes[sp.volume]), x, dir)
 }
 
 /// The light of every shadowed method at world point `x` (extinction `sigma` there): the

@@ -255,8 +255,18 @@ pub fn brick_exit(dims: [u32; 3], bricks: [u32; 3], p: Vec3, d: Vec3) -> f32 {
 /// does): the step that empty-space skipping may jump without changing the image.
 #[inline]
 pub fn empty_skip(scene: &PreparedScene, x: Vec3, dir: Vec3) -> f32 {
+    empty_skip_of(&scene.volumes, x, dir)
+}
+
+/// [`empty_skip`] over the volumes `vols` only (a shadow ray's crossed volumes).
+#[inline]
+pub fn empty_skip_of<'v, 'a: 'v>(
+    vols: impl IntoIterator<Item = &'v PreparedVolume<'a>>,
+    x: Vec3,
+    dir: Vec3,
+) -> f32 {
     let mut skip = f32::INFINITY;
-    for v in &scene.volumes {
+    for v in vols {
         skip = skip.min(empty_distance(v, x, dir));
         if skip == 0.0 {
             return 0.0;
