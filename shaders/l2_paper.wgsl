@@ -33,7 +33,8 @@ fn scatter_l2(slot: u32, x: vec3f, vs: VolumeSample, n: u32) -> vec3f {
     let tb = orthonormal_basis(axis);
     var sum = vec3f(0.0);
     var weight = 0.0;
-    for (var k = 0u; k < n; k++) {
+    var k = 0u;
+    loop {
         let sp = scene.pattern[k];
         let o = sp.xyz * scene.scatter_radius_mm;
         let sk = sample_volume(slot, x + o.x * tb[0] + o.y * tb[1] + o.z * axis);
@@ -43,6 +44,10 @@ fn scatter_l2(slot: u32, x: vec3f, vs: VolumeSample, n: u32) -> vec3f {
             weight += w;
         } else {
             weight += 0.25 * sp.w;
+        }
+        k += 1u;
+        if k >= n {
+            break;
         }
     }
     return sum / weight;

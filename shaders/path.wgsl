@@ -95,26 +95,41 @@ fn ratio_tracking(x: vec3f, dir: vec3f, rng: ptr<function, Rng>) -> f32 {
 
 // Twin: path::pick_volume: a volume with matter at x, picked with probability its
 // share of the summed extinction; -1 where there is none.
+// Private, not a local: WGSL zeroes a function's arrays at every call.
+var<private> pick_sigmas: array<f32, MAX_VOLUMES>;
+
 fn pick_volume(x: vec3f, rng: ptr<function, Rng>) -> i32 {
-    var sigmas: array<f32, MAX_VOLUMES>;
     var total = 0.0;
-    for (var k = 0u; k < scene.volume_count; k++) {
-        sigmas[k] = volume_extinction(k, x);
-        total += sigmas[k];
+    if scene.volume_count == 0u {
+        return -1;
+    }
+    var k = 0u;
+    loop {
+        pick_sigmas[k] = volume_extinction(k, x);
+        total += pick_sigmas[k];
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
+        }
     }
     if total <= 0.0 {
         return -1;
     }
     var u = next_f32(rng) * total;
     var last = -1;
-    for (var k = 0u; k < scene.volume_count; k++) {
-        if sigmas[k] > 0.0 {
+    k = 0u;
+    loop {
+        if pick_sigmas[k] > 0.0 {
             last = i32(k);
         }
-        if u < sigmas[k] {
+        if u < pick_sigmas[k] {
             return i32(k);
         }
-        u -= sigmas[k];
+        u -= pick_sigmas[k];
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
+        }
     }
     // Rounding left u past the sum: the last volume with matter.
     return last;

@@ -22,9 +22,14 @@ fn step_depth(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, si
     let h = length / f32(THICK_STEP_CELLS);
     var cum: array<f32, THICK_STEP_CUM>;
     cum[0] = 0.0;
-    for (var j = 0u; j < THICK_STEP_CELLS; j++) {
-        let x = origin + (front + (f32(j) + 0.5) * h) * dir;
-        cum[j + 1u] = cum[j] + extinction_at(x) * h;
+    var c = 0u;
+    loop {
+        let x = origin + (front + (f32(c) + 0.5) * h) * dir;
+        cum[c + 1u] = cum[c] + extinction_at(x) * h;
+        c += 1u;
+        if c >= THICK_STEP_CELLS {
+            break;
+        }
     }
     let tau = cum[THICK_STEP_CELLS];
     if tau <= 0.0 {
@@ -40,7 +45,8 @@ fn step_depth(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, si
     for (; j + 1u < THICK_STEP_CELLS && cum[j + 1u] <= median; j++) {}
     // A face the cells do not resolve, at or before the emission's median.
     var before = sigma_prev;
-    for (var f = 0u; f <= j; f++) {
+    var f = 0u;
+    loop {
         let sigma_cell = (cum[f + 1u] - cum[f]) / h;
         if sigma_cell * h > FACE_CELL_TAU && before < 0.5 * sigma_cell {
             let mid = front + (f32(f) + 0.5) * h;
@@ -55,6 +61,10 @@ fn step_depth(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, si
             return StepDepth(true, cum[f] + sigma_cell * (mid + 0.5 * h - face.at) + (tau - cum[f + 1u]), to_lo + face.depth, face.at, mid);
         }
         before = sigma_cell;
+        f += 1u;
+        if f > j {
+            break;
+        }
     }
     let within = clamp((median - cum[j]) / (cum[j + 1u] - cum[j]), 0.0, 1.0);
     return StepDepth(true, tau, median, front + (f32(j) + within) * h, front + (f32(j) + 0.5) * h);
@@ -71,10 +81,11 @@ fn face_between(origin: vec3f, dir: vec3f, lo_in: f32, hi_in: f32, sigma_lo_in: 
     var hi = hi_in;
     var sigma_lo = sigma_lo_in;
     var depth = 0.0;
-    for (var i = 0u; i < ENTRY_MAX_BISECTIONS; i++) {
-        if (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
-            break;
-        }
+    var i = 0u;
+    if (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
+        return Face(hi, depth);
+    }
+    loop {
         let mid = 0.5 * (lo + hi);
         let s = extinction_at(origin + mid * dir);
         if s >= 0.5 * sigma {
@@ -83,6 +94,10 @@ fn face_between(origin: vec3f, dir: vec3f, lo_in: f32, hi_in: f32, sigma_lo_in: 
             depth += 0.5 * (sigma_lo + s) * (mid - lo);
             lo = mid;
             sigma_lo = s;
+        }
+        i += 1u;
+        if i >= ENTRY_MAX_BISECTIONS || (hi - lo) * sigma <= ENTRY_TAU_TOLERANCE {
+            break;
         }
     }
     return Face(hi, depth);
@@ -174,7 +189,11 @@ struct Gathered {
 fn gather(x: vec3f) -> Gathered {
     var g: Gathered;
     g.dom.valid = false;
-    for (var k = 0u; k < scene.volume_count; k++) {
+    if scene.volume_count == 0u {
+        return g;
+    }
+    var k = 0u;
+    loop {
         let vs = sample_volume(k, x);
         if vs.valid {
             g.sigma += vs.material.sigma;
@@ -188,6 +207,10 @@ fn gather(x: vec3f) -> Gathered {
                 g.others = with_slot(g.others, k);
             }
         }
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
+        }
     }
     return g;
 }
@@ -196,14 +219,21 @@ fn gather(x: vec3f) -> Gathered {
 // at t (gathered in g) and right behind the face; the normal of the one with the most
 // extinction at t. (t, normal), t = BIG for none.
 fn cut_face(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, g: Gathered) -> vec4f {
-    // The candidates first, by their faces alone: the loop below then runs only where a
-    // face lies in the step.
+    // The candidates first, by their faces alone: the loop below then makes one pass
+    // per candidate, and one (llvmpipe's, with every lane off) where none is.
     var entered = vec2u(0u);
-    // No face in [front, t): no iteration (entry_faces keeps the faces' range).
+    // No face in [front, t): one pass at most (entry_faces keeps the faces' range).
     let may_cut = front <= face_range.y && t > face_range.x;
-    for (var k = 0u; k < select(0u, scene.volume_count, may_cut); k++) {
-        if faces[k].x >= front && faces[k].x < t {
-            entered = with_slot(entered, k);
+    if may_cut {
+        var k = 0u;
+        loop {
+            if faces[k].x >= front && faces[k].x < t {
+                entered = with_slot(entered, k);
+            }
+            k += 1u;
+            if k >= scene.volume_count {
+                break;
+            }
         }
     }
     let with_matter = with_slot(g.others, g.dom_slot);
@@ -213,16 +243,21 @@ fn cut_face(origin: vec3f, dir: vec3f, front: f32, t: f32, sigma_prev: f32, g: G
     var cut_normal = vec3f(0.0);
     var found = false;
     let x = origin + t * dir;
-    while any(entered != vec2u(0u)) {
-        let k = pop_slot(&entered);
-        if volume_extinction(k, origin + (faces[k].x + CUT_PROBE_MM) * dir) > 0.0 {
-            cut_t = min(cut_t, faces[k].x);
-            let sigma = volume_extinction(k, x);
-            if !found || sigma > cut_sigma {
-                cut_sigma = sigma;
-                cut_normal = faces[k].yzw;
+    if any(entered != vec2u(0u)) {
+        loop {
+            let k = pop_slot(&entered);
+            if volume_extinction(k, origin + (faces[k].x + CUT_PROBE_MM) * dir) > 0.0 {
+                cut_t = min(cut_t, faces[k].x);
+                let sigma = volume_extinction(k, x);
+                if !found || sigma > cut_sigma {
+                    cut_sigma = sigma;
+                    cut_normal = faces[k].yzw;
+                }
+                found = true;
             }
-            found = true;
+            if all(entered == vec2u(0u)) {
+                break;
+            }
         }
     }
     if found {
@@ -315,15 +350,20 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
         }
     }
     let shares = step_shares(sigma_step, rate, length, min(rate / sigma_step * lead_tau, MAX_LEAD));
+    // Every volume with matter at x, the dominant one sampled again with the others:
+    // one pass of the loop per volume, where a pass apart for the dominant one would
+    // cost llvmpipe an empty pass over the others' loop.
     var emitted = vec3f(0.0);
+    var with_matter = with_slot(g.others, g.dom_slot);
     if g.dom.valid {
-        emitted = emit(g.dom, source(g.dom_slot, x, g.dom, -dir, light), shares);
-    }
-    var others = g.others;
-    while any(others != vec2u(0u)) {
-        let k = pop_slot(&others);
-        let vs = sample_volume(k, x);
-        emitted += emit(vs, source(k, x, vs, -dir, light), shares);
+        loop {
+            let k = pop_slot(&with_matter);
+            let vs = sample_volume(k, x);
+            emitted += emit(vs, source(k, x, vs, -dir, light), shares);
+            if all(with_matter == vec2u(0u)) {
+                break;
+            }
+        }
     }
     return PointSample(sigma_t, emitted * (sigma_step / sigma), tau, next_carry);
 }

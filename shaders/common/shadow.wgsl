@@ -1,42 +1,51 @@
 // Transmittance towards the light and the environment through all volumes.
 // Twin: lumivol_core::shadow (constants generated from it).
 
+// The volumes the shadow ray crosses: slot, kept interval along the ray and value at
+// the last point (shadow::ShadowSpan). Private, not locals of shadow_depth: WGSL zeroes
+// a function's arrays at every call, and these hold MAX_VOLUMES entries.
+var<private> crossed_slots: array<u32, MAX_VOLUMES>;
+var<private> crossed_spans: array<vec2f, MAX_VOLUMES>;
+var<private> crossed_ends: array<vec2f, MAX_VOLUMES>;
+
 // Optical depth from x along unit dir to the last box exit, or until it passes
 // tau_stop; each step pre-integrated between its ends' values (volume_step_depth) in
-// the volumes the ray crosses, and only those (twin: shadow::shadow_spans). The first
-// crossed volume's span and last value are locals, the others' in arrays, looped over
-// after it: on llvmpipe a loop and an array cost even where they hold one volume
-// (README, "One pipeline per method"). Every loop iteration counts against
-// llvmpipe's loop budget (lumivol_render::passes).
+// the volumes the ray crosses, and only those (twin: shadow::shadow_spans). Each step
+// visits them in one loop that also finds how far they are all empty, and the longer
+// step's bound in one more: on llvmpipe every loop costs at least one pass, even one
+// with nothing to do (README, "One pipeline per method"), and every pass counts against
+// its loop budget (lumivol_render::passes).
 fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
+    if scene.volume_count == 0u {
+        return 0.0;
+    }
     var n = 0u;
-    var slot0 = 0u;
-    var span0 = vec2f(0.0);
-    var slots: array<u32, MAX_VOLUMES>;
-    var spans: array<vec2f, MAX_VOLUMES>;
-    var ends: array<vec2f, MAX_VOLUMES>;
     var t_exit = 0.0;
-    for (var k = 0u; k < scene.volume_count; k++) {
+    var k = 0u;
+    loop {
         let i = ray_box(k, x, dir);
         if i.x < i.y {
             t_exit = max(t_exit, i.y);
-            if n == 0u {
-                slot0 = k;
-                span0 = i;
-            } else {
-                slots[n - 1u] = k;
-                spans[n - 1u] = i;
-            }
+            crossed_slots[n] = k;
+            crossed_spans[n] = i;
             n += 1u;
+        }
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
         }
     }
     if n == 0u {
         return 0.0;
     }
     // Apart from the boxes: a fetch in the loop above would run for every volume.
-    var end0 = volume_value(slot0, x);
-    for (var j = 1u; j < n; j++) {
-        ends[j - 1u] = volume_value(slots[j - 1u], x);
+    var j = 0u;
+    loop {
+        crossed_ends[j] = volume_value(crossed_slots[j], x);
+        j += 1u;
+        if j >= n {
+            break;
+        }
     }
     let ds = scene.shadow_step_mm;
     var h = ds;
@@ -47,19 +56,27 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
     let grow_cap = min(DIFFUSE_STEP_FACTOR * ds, segment_length());
     var s = 0.0;
     var tau = 0.0;
-    while s < t_exit {
+    // t_exit > 0 = s: the test is at the bottom.
+    loop {
         let len = min(h, t_exit - s);
         let seg = vec2f(s, s + len);
         let xe = x + seg.y * dir;
-        let b0 = volume_value(slot0, xe);
-        tau += volume_step_depth(slot0, x, dir, span0, seg, end0, b0);
-        var matter = max(0.0, b0.y);
-        end0 = b0;
-        for (var j = 1u; j < n; j++) {
-            let b = volume_value(slots[j - 1u], xe);
-            tau += volume_step_depth(slots[j - 1u], x, dir, spans[j - 1u], seg, ends[j - 1u], b);
+        var matter = 0.0;
+        // How far every crossed volume is empty from xe (crossed_empty_skip), found
+        // with the values: the skip needs it only where none holds matter.
+        var skip = BIG;
+        j = 0u;
+        loop {
+            let slot = crossed_slots[j];
+            let b = volume_value(slot, xe);
+            tau += volume_step_depth(slot, x, dir, crossed_spans[j], seg, crossed_ends[j], b);
             matter = max(matter, b.y);
-            ends[j - 1u] = b;
+            skip = min(skip, empty_distance(slot, xe, dir));
+            crossed_ends[j] = b;
+            j += 1u;
+            if j >= n {
+                break;
+            }
         }
         if tau >= tau_stop {
             return tau;
@@ -67,26 +84,28 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
         var next = s + len;
         // Every crossed volume outside, clipped or in an empty brick at the step's end.
         if matter == 0.0 && scene.empty_space_skipping != 0u {
-            let xn = x + next * dir;
-            var skip = empty_distance(slot0, xn, dir);
-            for (var j = 1u; j < n && skip > 0.0; j++) {
-                skip = min(skip, empty_distance(slots[j - 1u], xn, dir));
-            }
             next += skip;
         }
         if next <= s {
             break;
         }
         s = next;
+        if s >= t_exit {
+            break;
+        }
         let grow = min(SHADOW_STEP_GROWTH * s, grow_cap);
         let want = min(2.0 * h, select(ds, DIFFUSE_STEP_FACTOR * ds, tau >= TAU_OPAQUE));
         var mu = 0.0;
         if grow > want {
             // The crossed volumes' bound at the longer step's midpoint (crossed_majorant).
             let xm = x + (s + 0.5 * grow) * dir;
-            mu = volume_majorant(slot0, xm);
-            for (var j = 1u; j < n; j++) {
-                mu += volume_majorant(slots[j - 1u], xm);
+            j = 0u;
+            loop {
+                mu += volume_majorant(crossed_slots[j], xm);
+                j += 1u;
+                if j >= n {
+                    break;
+                }
             }
         }
         h = longer_step(grow, want, mu);
@@ -131,19 +150,22 @@ struct Surroundings {
 }
 
 // Loops that break, not segments written out: llvmpipe runs an `if` whose lanes are
-// all false anyway, while the loop ends once every lane's ray is opaque.
+// all false anyway, while the loop ends once every lane's ray is opaque. Tested at the
+// bottom, as every loop here (traversal.wgsl).
 fn surroundings(x: vec3f) -> Surroundings {
     var open = 0.0;
     var open_dir = vec3f(0.0);
     var met = 0.0;
     var albedo = vec3f(0.0);
-    for (var i = 0u; i < AO_DIRECTION_COUNT; i++) {
+    var i = 0u;
+    loop {
         let d = AO_DIRECTIONS[i];
         var s = 0.0;
         var tau = 0.0;
         // The transmittance before the segment, as a product: one exp per segment.
         var through = 1.0;
-        for (var j = 0u; j < AO_SEGMENT_COUNT; j++) {
+        var j = 0u;
+        loop {
             let len = AO_SEGMENTS[j];
             let m = scattering_at(x + (s + 0.5 * len) * d);
             if m.a > 0.0 {
@@ -155,14 +177,19 @@ fn surroundings(x: vec3f) -> Surroundings {
                 through *= across;
             }
             tau += m.a * len;
-            if tau >= TAU_OPAQUE {
+            s += len;
+            j += 1u;
+            if tau >= TAU_OPAQUE || j >= AO_SEGMENT_COUNT {
                 break;
             }
-            s += len;
         }
         let t = transmittance(tau);
         open += t;
         open_dir += t * d;
+        i += 1u;
+        if i >= AO_DIRECTION_COUNT {
+            break;
+        }
     }
     let n = f32(AO_DIRECTION_COUNT);
     return Surroundings(open / n, open_dir / n, select(vec3f(0.0), albedo / met, met > 0.0));

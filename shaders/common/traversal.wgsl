@@ -2,6 +2,12 @@
 // Twin: lumivol_core::traversal. Every per-volume function takes the volume's slot
 // (0..scene.volume_count) at run time: all slots read the one brick pool, so one
 // pipeline serves every volume count.
+//
+// The loops test their end at the bottom. llvmpipe runs a loop's body once more, with
+// every lane off, after the iteration whose test at the top fails, and that pass costs
+// as much as a real one (it runs an `if` whose lanes are all off in the same way): a
+// loop over one volume written as `for` samples it twice (README, "One pipeline per
+// method").
 
 // The interval (t_enter, t_exit) in world mm where the ray is inside the index box
 // [lo, hi] of the volume with this index-from-world matrix; t_enter >= t_exit when it
@@ -193,10 +199,18 @@ fn volume_scattering(slot: u32, x: vec3f) -> vec4f {
 // The ray's interval through the union of the volumes' kept parts (t0 >= t1: none).
 fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {
     var r = vec2f(BIG, -BIG);
-    for (var k = 0u; k < scene.volume_count; k++) {
+    if scene.volume_count == 0u {
+        return r;
+    }
+    var k = 0u;
+    loop {
         let i = ray_box(k, origin, dir);
         if i.x < i.y {
             r = vec2f(min(r.x, i.x), max(r.y, i.y));
+        }
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
         }
     }
     return r;
@@ -205,10 +219,18 @@ fn union_interval(origin: vec3f, dir: vec3f) -> vec2f {
 // Where the ray leaves the last of the volumes' kept parts (0: it meets none).
 fn last_exit(origin: vec3f, dir: vec3f) -> f32 {
     var t = 0.0;
-    for (var k = 0u; k < scene.volume_count; k++) {
+    if scene.volume_count == 0u {
+        return t;
+    }
+    var k = 0u;
+    loop {
         let i = ray_box(k, origin, dir);
         if i.x < i.y {
             t = max(t, i.y);
+        }
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
         }
     }
     return t;
@@ -217,8 +239,16 @@ fn last_exit(origin: vec3f, dir: vec3f) -> f32 {
 // The summed extinction (per mm) of all volumes at x.
 fn extinction_at(x: vec3f) -> f32 {
     var sigma = 0.0;
-    for (var k = 0u; k < scene.volume_count; k++) {
+    if scene.volume_count == 0u {
+        return sigma;
+    }
+    var k = 0u;
+    loop {
         sigma += volume_extinction(k, x);
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
+        }
     }
     return sigma;
 }
@@ -233,8 +263,16 @@ fn volume_majorant(slot: u32, x: vec3f) -> f32 {
 // The summed extinction bound (per mm) of all volumes around x.
 fn majorant_at(x: vec3f) -> f32 {
     var mu = 0.0;
-    for (var k = 0u; k < scene.volume_count; k++) {
+    if scene.volume_count == 0u {
+        return mu;
+    }
+    var k = 0u;
+    loop {
         mu += volume_majorant(k, x);
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
+        }
     }
     return mu;
 }
@@ -247,8 +285,16 @@ fn segment_length() -> f32 {
 // (extinction × albedo, extinction) summed over all volumes at x, per mm.
 fn scattering_at(x: vec3f) -> vec4f {
     var m = vec4f(0.0);
-    for (var k = 0u; k < scene.volume_count; k++) {
+    if scene.volume_count == 0u {
+        return m;
+    }
+    var k = 0u;
+    loop {
         m += volume_scattering(k, x);
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
+        }
     }
     return m;
 }
@@ -256,9 +302,14 @@ fn scattering_at(x: vec3f) -> vec4f {
 // How far (mm) from x along dir no volume can hold matter.
 fn empty_skip(x: vec3f, dir: vec3f) -> f32 {
     var skip = BIG;
-    for (var k = 0u; k < scene.volume_count; k++) {
+    if scene.volume_count == 0u {
+        return skip;
+    }
+    var k = 0u;
+    loop {
         skip = min(skip, empty_distance(k, x, dir));
-        if skip == 0.0 {
+        k += 1u;
+        if k >= scene.volume_count || skip == 0.0 {
             break;
         }
     }
@@ -269,11 +320,19 @@ fn empty_skip(x: vec3f, dir: vec3f) -> f32 {
 // their distances into `face_range` (empty, BIG and -BIG, without any).
 fn entry_faces(origin: vec3f, dir: vec3f) {
     face_range = vec2f(BIG, -BIG);
-    for (var k = 0u; k < scene.volume_count; k++) {
+    if scene.volume_count == 0u {
+        return;
+    }
+    var k = 0u;
+    loop {
         let f = entry_face(k, origin, dir);
         faces[k] = f;
         if f.x >= 0.0 {
             face_range = vec2f(min(face_range.x, f.x), max(face_range.y, f.x));
+        }
+        k += 1u;
+        if k >= scene.volume_count {
+            break;
         }
     }
 }

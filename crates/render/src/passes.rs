@@ -22,6 +22,9 @@ pub const MAX_PASSES: u32 = 1024;
 pub struct MarchBounds {
     /// Diagonal of the visible volumes' world box, mm: no ray is longer inside it.
     pub diagonal_mm: f32,
+    /// The longest chord of that box along the light's direction, mm
+    /// ([`longest_chord`]): no shadow ray is longer.
+    pub shadow_reach_mm: f32,
     /// Primary step, mm.
     pub step_mm: f32,
     /// Shadow step, mm.
@@ -44,20 +47,21 @@ impl MarchBounds {
         // The sample, the cells of a step whose extinction changes, their two searches
         // (the median, a face) and a face's bisection; over the volumes: three gathers,
         // the cut's faces, its candidates and its two extinctions, one extinction per
-        // cell and per bisection, the empty skip, and the emission of all but one.
-        let mut n = 1 + 3 * cells + bisections + v * (3 + 4 + cells + bisections + 1) + (v - 1);
+        // cell and per bisection, the empty skip, and the emission of each.
+        let mut n = 1 + 3 * cells + bisections + v * (3 + 4 + cells + bisections + 2);
         if method.shadows() {
             let ds = self.shadow_step_mm as f64;
-            let reach = (self.diagonal_mm as f64 / ds).ceil() + 1.0;
+            let reach = (self.shadow_reach_mm.min(self.diagonal_mm) as f64 / ds).ceil() + 1.0;
             let fine = (ds * self.sigma_max as f64 / SHADOW_START_TAU as f64)
                 .max(1.0)
                 .log2()
                 .ceil();
             let substeps = (reach + fine).min(u32::MAX as f64) as u64;
-            // The shadow ray takes its first crossed volume outside its loops: per
-            // sub-step the other crossed volumes' steps, bounds and empty skips; the
-            // boxes and first values once per ray; per ambient segment every volume.
-            let shadow = substeps.saturating_mul(1 + 3 * (v - 1)) + 2 * v;
+            // Per sub-step one loop over the crossed volumes' steps and empty skips
+            // and one over their bounds (llvmpipe runs the second's pass even where
+            // the step does not grow); the boxes and first values once per ray; per
+            // ambient segment every volume.
+            let shadow = substeps.saturating_mul(1 + 2 * v) + 2 * v;
             let ao = AO_DIRECTIONS.len() as u64 * (1 + AO_SEGMENTS.len() as u64 * (1 + v));
             n = n.saturating_add(shadow + ao);
         }
@@ -87,6 +91,21 @@ impl MarchBounds {
     }
 }
 
+/// The longest segment along unit `dir` inside the box `[lo, hi]` (world mm): its
+/// extent over `|dir|` on the axis where that is least (the diagonal's length for a
+/// zero direction, which bounds every segment).
+pub fn longest_chord(lo: glam::Vec3, hi: glam::Vec3, dir: glam::Vec3) -> f32 {
+    let e = hi - lo;
+    let along = |extent: f32, d: f32| match d.abs() > 1e-12 {
+        true => extent / d.abs(),
+        false => f32::INFINITY,
+    };
+    let chord = along(e.x, dir.x)
+        .min(along(e.y, dir.y))
+        .min(along(e.z, dir.z));
+    chord.min(e.length())
+}
+
 /// The loop budget of the device's driver: [`LOOP_BUDGET`] on llvmpipe, none elsewhere.
 pub fn loop_budget(adapter_name: &str) -> Option<u64> {
     adapter_name.contains("llvmpipe").then_some(LOOP_BUDGET)
@@ -99,11 +118,22 @@ mod tests {
     fn bounds(step: f32, shadow: f32) -> MarchBounds {
         MarchBounds {
             diagonal_mm: 300.0,
+            shadow_reach_mm: 300.0,
             step_mm: step,
             shadow_step_mm: shadow,
             sigma_max: 10.0,
             volumes: 2,
         }
+    }
+
+    #[test]
+    fn the_longest_chord_is_the_box_along_the_direction() {
+        let (lo, hi) = (glam::Vec3::ZERO, glam::Vec3::new(64.0, 64.0, 4100.0));
+        assert_eq!(longest_chord(lo, hi, glam::Vec3::Z), 4100.0);
+        assert_eq!(longest_chord(lo, hi, glam::Vec3::X), 64.0);
+        let d = glam::Vec3::new(1.0, 0.0, 1.0).normalize();
+        assert!((longest_chord(lo, hi, d) - 64.0 * 2f32.sqrt()).abs() < 1e-3);
+        assert_eq!(longest_chord(lo, hi, glam::Vec3::ZERO), (hi - lo).length());
     }
 
     #[test]

@@ -14,7 +14,7 @@ use wgpu::util::DeviceExt;
 
 use crate::error::RenderError;
 use crate::gpu_types::{MAX_VOLUMES, SceneUniform, VolumeUniform};
-use crate::passes::{MAX_PASSES, MarchBounds, loop_budget};
+use crate::passes::{MAX_PASSES, MarchBounds, longest_chord, loop_budget};
 use crate::readback::{map_read, read_texture};
 use crate::shader::{Kernel, OutputFormat, compose};
 use crate::volumes::Pool;
@@ -277,6 +277,8 @@ impl Renderer {
             }
             b.bounds.step_mm = scene.settings.step_mm;
             b.bounds.shadow_step_mm = scene.settings.shadow_step_mm;
+            let (lo, hi) = scene.world_bounds().expect("validated: has volumes");
+            b.bounds.shadow_reach_mm = longest_chord(lo, hi, scene.light.dir());
             return Ok(());
         }
         let visible: Vec<&Arc<_>> = scene
@@ -337,6 +339,7 @@ impl Renderer {
         let (lo, hi) = scene.world_bounds().expect("validated: has volumes");
         let bounds = MarchBounds {
             diagonal_mm: (hi - lo).length(),
+            shadow_reach_mm: longest_chord(lo, hi, scene.light.dir()),
             step_mm: scene.settings.step_mm,
             shadow_step_mm: scene.settings.shadow_step_mm,
             sigma_max: prepared
