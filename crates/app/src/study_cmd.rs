@@ -312,7 +312,8 @@ pub fn run(args: StudyArgs) -> Result<()> {
         path_scene.settings.seed = scene.settings.seed.wrapping_add(PATH_ROW_SEED);
         renderer.set_scene(&path_scene)?;
         // Untimed: builds the path kernel's pipeline.
-        renderer.render_path_image(1, 0, w, h)?;
+        let mut gpu_paths =
+            cut_paths_left_out(renderer.render_path_image(1, 0, w, h), &name)?.is_some();
         for (device, spp) in ["cpu", "gpu"]
             .into_iter()
             .flat_map(|d| [(d, 1u32), (d, 4), (d, 16)])
@@ -326,7 +327,14 @@ pub fn run(args: StudyArgs) -> Result<()> {
                     h,
                     &|_| {},
                 ),
-                _ => renderer.render_path_image(spp, 0, w, h)?,
+                _ if !gpu_paths => continue,
+                _ => match cut_paths_left_out(renderer.render_path_image(spp, 0, w, h), &name)? {
+                    Some(r) => r,
+                    None => {
+                        gpu_paths = false;
+                        continue;
+                    }
+                },
             };
             let ms = start.elapsed().as_secs_f64() * 1e3;
             let (a, b) = (
@@ -371,6 +379,24 @@ pub fn run(args: StudyArgs) -> Result<()> {
     Ok(())
 }
 
+/// A GPU path-traced image, or `None` (with a warning) where the driver's loop limit cut
+/// some of its paths short: on llvmpipe a long path (many bounces through dense,
+/// bright matter) can pass the 65535 loop iterations one dispatch may take, and the
+/// study then leaves the GPU path rows of that scene out rather than stop.
+fn cut_paths_left_out(
+    r: std::result::Result<lumivol_core::path::PathImage, lumivol_render::RenderError>,
+    scene: &str,
+) -> Result<Option<lumivol_core::path::PathImage>> {
+    match r {
+        Ok(img) => Ok(Some(img)),
+        Err(e @ lumivol_render::RenderError::RaysCut { .. }) => {
+            eprintln!("warning: {scene}: the GPU path rows are left out: {e}");
+            Ok(None)
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
 /// Labels only the powers of ten of a log axis ("10", "100", "1000" ms), so that the
 /// labels never run into each other.
 fn decade_label(v: f64) -> String {
@@ -410,7 +436,9 @@ fn equal_error(rows: &[Row], scene: &str) -> String {
                     ms / l2.ms
                 )
             }
-            _ => format!("{scene}: no equal-error figure (needs the default-setting L2 row)"),
+            _ => format!(
+                "{scene}: no equal-error figure on the {device} (needs the default-setting L2 row and the path rows at 4 and 16 spp)"
+            ),
         }
     };
     format!("{}\n{}", figure("cpu"), figure("gpu"))
