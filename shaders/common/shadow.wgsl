@@ -63,7 +63,8 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
         let xe = x + seg.y * dir;
         var matter = 0.0;
         // How far every crossed volume is empty from xe (crossed_empty_skip), found
-        // with the values: the skip needs it only where none holds matter.
+        // with the values: the skip needs it only where none holds matter, so a
+        // volume with matter at xe asks nothing (on llvmpipe the `if` runs anyway).
         var skip = BIG;
         j = 0u;
         loop {
@@ -71,7 +72,9 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
             let b = volume_value(slot, xe);
             tau += volume_step_depth(slot, x, dir, crossed_spans[j], seg, crossed_ends[j], b);
             matter = max(matter, b.y);
-            skip = min(skip, empty_distance(slot, xe, dir));
+            if b.y <= 0.0 {
+                skip = min(skip, empty_distance(slot, xe, dir));
+            }
             crossed_ends[j] = b;
             j += 1u;
             if j >= n {

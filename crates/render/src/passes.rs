@@ -51,7 +51,7 @@ impl MarchBounds {
         let mut n = 1 + 3 * cells + bisections + v * (3 + 4 + cells + bisections + 2);
         if method.shadows() {
             let ds = self.shadow_step_mm as f64;
-            let reach = (self.shadow_reach_mm.min(self.diagonal_mm) as f64 / ds).ceil() + 1.0;
+            let reach = (self.shadow_reach_mm as f64 / ds).ceil() + 1.0;
             let fine = (ds * self.sigma_max as f64 / SHADOW_START_TAU as f64)
                 .max(1.0)
                 .log2()
