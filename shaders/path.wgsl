@@ -20,6 +20,7 @@
 #import transfer
 #import majorant
 #import gradient
+#import world_grid
 #import traversal
 #import sample
 #import output
@@ -100,15 +101,18 @@ var<private> pick_sigmas: array<f32, MAX_VOLUMES>;
 
 fn pick_volume(x: vec3f, rng: ptr<function, Rng>) -> i32 {
     var total = 0.0;
-    if scene.volume_count == 0u {
+    // The volumes of x's cell, in slot order: the others have no extinction there, and
+    // the twin's walk passes them without a change.
+    let here = volumes_at(x);
+    if all(here == vec2u(0u)) {
         return -1;
     }
-    var k = 0u;
+    var slots = here;
     loop {
+        let k = pop_slot(&slots);
         pick_sigmas[k] = volume_extinction(k, x);
         total += pick_sigmas[k];
-        k += 1u;
-        if k >= scene.volume_count {
+        if all(slots == vec2u(0u)) {
             break;
         }
     }
@@ -117,8 +121,9 @@ fn pick_volume(x: vec3f, rng: ptr<function, Rng>) -> i32 {
     }
     var u = next_f32(rng) * total;
     var last = -1;
-    k = 0u;
+    slots = here;
     loop {
+        let k = pop_slot(&slots);
         if pick_sigmas[k] > 0.0 {
             last = i32(k);
         }
@@ -126,8 +131,7 @@ fn pick_volume(x: vec3f, rng: ptr<function, Rng>) -> i32 {
             return i32(k);
         }
         u -= pick_sigmas[k];
-        k += 1u;
-        if k >= scene.volume_count {
+        if all(slots == vec2u(0u)) {
             break;
         }
     }

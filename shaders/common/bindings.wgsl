@@ -54,6 +54,14 @@ struct Scene {
     refining: u32,
     // The majorant segment's length, mm (lumivol_core::traversal::segment_length).
     segment_mm: f32,
+    // The world grid (lumivol_core::world_grid): its low corner (world mm), cells per mm
+    // along each axis and cells per axis; its cells in `world_cells`.
+    grid_origin: vec3f,
+    _pad_grid0: u32,
+    grid_per_mm: vec3f,
+    _pad_grid1: u32,
+    grid_dims: vec3u,
+    _pad_grid2: u32,
 }
 
 struct Volume {
@@ -103,6 +111,8 @@ struct Volume {
 // so that a point q in the brick samples at (q + xyz) · pool_inv_size
 // (lumivol_render::gpu_types::page_entry).
 @group(0) @binding(7) var<storage, read> pages: array<vec4f>;
+// The world grid's cells, x fastest (world_grid.wgsl).
+@group(0) @binding(8) var<storage, read> world_cells: array<CellSets>;
 @group(0) @binding(14) var output: texture_storage_2d<OUTPUT_FORMAT, write>;
 // How many of the frame's rays a driver cut short: llvmpipe (lavapipe) ends every loop
 // of an invocation once their iterations together pass 65535, silently, so the renderer

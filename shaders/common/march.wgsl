@@ -156,24 +156,6 @@ fn in_step_rate(surfaceness: f32, ratio: f32, sigma: f32, fallback: f32) -> f32 
     return max(sigma * (m * r + (1.0 - m) * fallback), 0.0);
 }
 
-// Slot sets as bit masks over MAX_VOLUMES (64) slots: bit k of word k / 32.
-fn with_slot(m: vec2u, k: u32) -> vec2u {
-    let bit = 1u << (k & 31u);
-    return select(vec2u(m.x | bit, m.y), vec2u(m.x, m.y | bit), k >= 32u);
-}
-
-// The lowest slot in *m, taken out of it (*m must not be empty).
-fn pop_slot(m: ptr<function, vec2u>) -> u32 {
-    if (*m).x != 0u {
-        let k = firstTrailingBit((*m).x);
-        (*m).x &= (*m).x - 1u;
-        return k;
-    }
-    let k = firstTrailingBit((*m).y);
-    (*m).y &= (*m).y - 1u;
-    return 32u + k;
-}
-
 // Every volume sampled at one point: the summed extinction (per mm), the sample of the
 // volume with the most extinction (the first of equals) and the other volumes with
 // matter there. Twin: lumivol_core::march::gather (with dominant), which keeps every
@@ -189,11 +171,13 @@ struct Gathered {
 fn gather(x: vec3f) -> Gathered {
     var g: Gathered;
     g.dom.valid = false;
-    if scene.volume_count == 0u {
+    // The volumes of x's cell of the world grid, in slot order: the others hold nothing.
+    var slots = volumes_at(x);
+    if all(slots == vec2u(0u)) {
         return g;
     }
-    var k = 0u;
     loop {
+        let k = pop_slot(&slots);
         let vs = sample_volume(k, x);
         if vs.valid {
             g.sigma += vs.material.sigma;
@@ -207,8 +191,7 @@ fn gather(x: vec3f) -> Gathered {
                 g.others = with_slot(g.others, k);
             }
         }
-        k += 1u;
-        if k >= scene.volume_count {
+        if all(slots == vec2u(0u)) {
             break;
         }
     }

@@ -15,23 +15,39 @@ var<private> crossed_ends: array<vec2f, MAX_VOLUMES>;
 // step's bound in one more: on llvmpipe every loop costs at least one pass, even one
 // with nothing to do (README, "One pipeline per method"), and every pass counts against
 // its loop budget (lumivol_render::passes).
+//
+// dir is the light's (scene.light_dir): the boxes tested are those of the volumes that
+// x's cell of the world grid lists towards the light, which hold every one it crosses.
 fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
-    if scene.volume_count == 0u {
+    var slots = volumes_toward_light(x);
+    if all(slots == vec2u(0u)) {
         return 0.0;
     }
     var n = 0u;
     var t_exit = 0.0;
-    var k = 0u;
     loop {
+        let k = pop_slot(&slots);
         let i = ray_box(k, x, dir);
         if i.x < i.y {
             t_exit = max(t_exit, i.y);
-            crossed_slots[n] = k;
-            crossed_spans[n] = i;
+            // In order of entry, so that a step visits the volumes it has entered and
+            // no others (one pass for a volume already in order).
+            var m = n;
+            if m > 0u && crossed_spans[m - 1u].x > i.x {
+                loop {
+                    crossed_slots[m] = crossed_slots[m - 1u];
+                    crossed_spans[m] = crossed_spans[m - 1u];
+                    m -= 1u;
+                    if m == 0u || crossed_spans[m - 1u].x <= i.x {
+                        break;
+                    }
+                }
+            }
+            crossed_slots[m] = k;
+            crossed_spans[m] = i;
             n += 1u;
         }
-        k += 1u;
-        if k >= scene.volume_count {
+        if all(slots == vec2u(0u)) {
             break;
         }
     }
@@ -56,6 +72,7 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
     let grow_cap = min(DIFFUSE_STEP_FACTOR * ds, segment_length());
     var s = 0.0;
     var tau = 0.0;
+    var first = 0u;
     // t_exit > 0 = s: the test is at the bottom.
     loop {
         let len = min(h, t_exit - s);
@@ -65,21 +82,34 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
         // How far every crossed volume is empty from xe (crossed_empty_skip), found
         // with the values: the skip needs it only where none holds matter, so a
         // volume with matter at xe asks nothing (on llvmpipe the `if` runs anyway).
+        // The loop visits the volumes from `first` that the ray has entered by xe; one
+        // it has not entered is empty up to its entry, and the first of them (in order
+        // of entry) bounds the skip; one left behind holds nothing along the step.
         var skip = BIG;
-        j = 0u;
-        loop {
-            let slot = crossed_slots[j];
-            let b = volume_value(slot, xe);
-            tau += volume_step_depth(slot, x, dir, crossed_spans[j], seg, crossed_ends[j], b);
-            matter = max(matter, b.y);
-            if b.y <= 0.0 {
-                skip = min(skip, empty_distance(slot, xe, dir));
+        j = first;
+        if crossed_spans[j].x < seg.y {
+            loop {
+                let slot = crossed_slots[j];
+                let b = volume_value(slot, xe);
+                tau += volume_step_depth(slot, x, dir, crossed_spans[j], seg, crossed_ends[j], b);
+                matter = max(matter, b.y);
+                if b.y <= 0.0 {
+                    skip = min(skip, empty_distance(slot, xe, dir));
+                }
+                crossed_ends[j] = b;
+                j += 1u;
+                if j >= n || crossed_spans[j].x >= seg.y {
+                    break;
+                }
             }
-            crossed_ends[j] = b;
-            j += 1u;
-            if j >= n {
-                break;
-            }
+        }
+        if j < n {
+            skip = min(skip, crossed_spans[j].x - seg.y);
+        }
+        // The first volume left behind by the step's end is visited no more (one per
+        // step: the others left behind cost a pass each until then, and add nothing).
+        if first + 1u < n && crossed_spans[first].y <= seg.y {
+            first += 1u;
         }
         if tau >= tau_stop {
             return tau;

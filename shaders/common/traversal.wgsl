@@ -1,7 +1,8 @@
 // Boxes, bricks and the sample grid along a ray, and the loops over the volumes.
 // Twin: lumivol_core::traversal. Every per-volume function takes the volume's slot
 // (0..scene.volume_count) at run time: all slots read the one brick pool, so one
-// pipeline serves every volume count.
+// pipeline serves every volume count. A ray's own loops (its interval, its faces) go
+// over every volume; a point's go over the volumes of its world cell (world_grid.wgsl).
 //
 // The loops test their end at the bottom. llvmpipe runs a loop's body once more, with
 // every lane off, after the iteration whose test at the top fails, and that pass costs
@@ -236,17 +237,17 @@ fn last_exit(origin: vec3f, dir: vec3f) -> f32 {
     return t;
 }
 
-// The summed extinction (per mm) of all volumes at x.
+// The summed extinction (per mm) of all volumes at x: of those whose box meets x's
+// cell of the world grid, in slot order (the others add zeros).
 fn extinction_at(x: vec3f) -> f32 {
     var sigma = 0.0;
-    if scene.volume_count == 0u {
+    var slots = volumes_at(x);
+    if all(slots == vec2u(0u)) {
         return sigma;
     }
-    var k = 0u;
     loop {
-        sigma += volume_extinction(k, x);
-        k += 1u;
-        if k >= scene.volume_count {
+        sigma += volume_extinction(pop_slot(&slots), x);
+        if all(slots == vec2u(0u)) {
             break;
         }
     }
@@ -260,17 +261,17 @@ fn volume_majorant(slot: u32, x: vec3f) -> f32 {
     return select(majorant_lookup(slot, p), 0.0, out_of_reach(volumes[slot].dims, p));
 }
 
-// The summed extinction bound (per mm) of all volumes around x.
+// The summed extinction bound (per mm) of all volumes around x: of those whose
+// majorant reaches x's cell.
 fn majorant_at(x: vec3f) -> f32 {
     var mu = 0.0;
-    if scene.volume_count == 0u {
+    var slots = volumes_in_reach(x);
+    if all(slots == vec2u(0u)) {
         return mu;
     }
-    var k = 0u;
     loop {
-        mu += volume_majorant(k, x);
-        k += 1u;
-        if k >= scene.volume_count {
+        mu += volume_majorant(pop_slot(&slots), x);
+        if all(slots == vec2u(0u)) {
             break;
         }
     }
@@ -282,34 +283,36 @@ fn segment_length() -> f32 {
     return scene.segment_mm;
 }
 
-// (extinction × albedo, extinction) summed over all volumes at x, per mm.
+// (extinction × albedo, extinction) summed over all volumes at x, per mm (those of
+// x's cell).
 fn scattering_at(x: vec3f) -> vec4f {
     var m = vec4f(0.0);
-    if scene.volume_count == 0u {
+    var slots = volumes_at(x);
+    if all(slots == vec2u(0u)) {
         return m;
     }
-    var k = 0u;
     loop {
-        m += volume_scattering(k, x);
-        k += 1u;
-        if k >= scene.volume_count {
+        m += volume_scattering(pop_slot(&slots), x);
+        if all(slots == vec2u(0u)) {
             break;
         }
     }
     return m;
 }
 
-// How far (mm) from x along dir no volume can hold matter.
+// How far (mm) from x along dir no volume can hold matter, as far as x's cell of the
+// world grid: the volumes it leaves out are met, if at all, beyond its exit. The twin
+// (traversal::empty_skip) asks every volume and jumps further; the samples between
+// the two jumps' ends are empty, so the image is the same.
 fn empty_skip(x: vec3f, dir: vec3f) -> f32 {
-    var skip = BIG;
-    if scene.volume_count == 0u {
+    var skip = cell_exit(x, dir);
+    var slots = volumes_at(x);
+    if all(slots == vec2u(0u)) {
         return skip;
     }
-    var k = 0u;
     loop {
-        skip = min(skip, empty_distance(k, x, dir));
-        k += 1u;
-        if k >= scene.volume_count || skip == 0.0 {
+        skip = min(skip, empty_distance(pop_slot(&slots), x, dir));
+        if all(slots == vec2u(0u)) || skip == 0.0 {
             break;
         }
     }

@@ -64,6 +64,7 @@ pub mod truths;
 pub mod volume;
 #[cfg(feature = "io")]
 pub mod whole_file;
+pub mod world_grid;
 
 pub use camera::Camera;
 pub use error::{Error, Result};

@@ -74,6 +74,15 @@ pub struct SceneUniform {
     /// The majorant segment's length, mm ([`lumivol_core::traversal::segment_length`]);
     /// set with the volumes.
     pub segment_mm: f32,
+    /// The world grid's low corner, world mm ([`lumivol_core::world_grid::WorldGrid`]).
+    pub grid_origin: [f32; 3],
+    pub _pad_grid0: u32,
+    /// The world grid's cells per mm along each axis.
+    pub grid_per_mm: [f32; 3],
+    pub _pad_grid1: u32,
+    /// The world grid's cells per axis.
+    pub grid_dims: [u32; 3],
+    pub _pad_grid2: u32,
 }
 
 // `shaders/common/clip.wgsl` tests the planes unrolled, four of them.
@@ -179,6 +188,12 @@ impl SceneUniform {
             },
             refining: 0,
             segment_mm: f32::INFINITY,
+            grid_origin: [0.0; 3],
+            _pad_grid0: 0,
+            grid_per_mm: [0.0; 3],
+            _pad_grid1: 0,
+            grid_dims: [1; 3],
+            _pad_grid2: 0,
         }
     }
 }
@@ -293,7 +308,8 @@ mod tests {
                 height, cam_up, volume_count, light_dir, step_mm, irradiance, shadow_step_mm,
                 ambient, hg_g, seed, early_termination, max_scatter_samples,
                 scatter_radius_mm, surface_gradient, specular, shininess,
-                empty_space_skipping, samples_per_pass, max_albedo, max_depth, pattern, clip_planes, exposure_scale, tone_map, refining, segment_mm),
+                empty_space_skipping, samples_per_pass, max_albedo, max_depth, pattern, clip_planes, exposure_scale, tone_map, refining, segment_mm,
+                grid_origin, grid_per_mm, grid_dims),
         );
         assert_layout(
             "Volume",

@@ -33,6 +33,13 @@ pub struct MarchBounds {
     pub sigma_max: f32,
     /// Visible volumes.
     pub volumes: usize,
+    /// The most volumes one cell of the world grid lists at its points
+    /// ([`lumivol_core::world_grid::WorldGrid::most_here`]): what a sample's loops visit.
+    pub volumes_here: usize,
+    /// The most volumes one cell lists towards the light
+    /// ([`lumivol_core::world_grid::WorldGrid::most_toward_light`]): what a shadow ray's
+    /// loops visit.
+    pub volumes_toward_light: usize,
 }
 
 impl MarchBounds {
@@ -41,14 +48,17 @@ impl MarchBounds {
     /// and the loops over the volumes inside each of them), as the 8 lanes of a
     /// llvmpipe SIMD group run their loops together.
     pub fn iterations_per_sample(&self, method: Method) -> u64 {
-        let v = self.volumes.max(1) as u64;
+        let all = self.volumes.max(1) as u64;
+        // The sample's own loops visit the volumes of its cell of the world grid.
+        let v = self.volumes_here.clamp(1, self.volumes.max(1)) as u64;
         let cells = THICK_STEP_CELLS as u64;
         let bisections = ENTRY_MAX_BISECTIONS as u64;
         // The sample, the cells of a step whose extinction changes, their two searches
-        // (the median, a face) and a face's bisection; over the volumes: three gathers,
-        // the cut's faces, its candidates and its two extinctions, one extinction per
-        // cell and per bisection, the empty skip, and the emission of each.
-        let mut n = 1 + 3 * cells + bisections + v * (3 + 4 + cells + bisections + 2);
+        // (the median, a face) and a face's bisection; the cut's faces over every volume;
+        // over the cell's volumes: three gathers, the cut's candidates and its two
+        // extinctions, one extinction per cell and per bisection, the empty skip, and
+        // the emission of each.
+        let mut n = 1 + 3 * cells + bisections + all + v * (3 + 3 + cells + bisections + 2);
         if method.shadows() {
             let ds = self.shadow_step_mm as f64;
             let reach = (self.shadow_reach_mm as f64 / ds).ceil() + 1.0;
@@ -61,7 +71,9 @@ impl MarchBounds {
             // and one over their bounds (llvmpipe runs the second's pass even where
             // the step does not grow); the boxes and first values once per ray; per
             // ambient segment every volume.
-            let shadow = substeps.saturating_mul(1 + 2 * v) + 2 * v;
+            // The crossed volumes are among those the cell lists towards the light.
+            let crossed = self.volumes_toward_light.clamp(1, self.volumes.max(1)) as u64;
+            let shadow = substeps.saturating_mul(1 + 2 * crossed) + 2 * crossed;
             let ao = AO_DIRECTIONS.len() as u64 * (1 + AO_SEGMENTS.len() as u64 * (1 + v));
             n = n.saturating_add(shadow + ao);
         }
@@ -123,6 +135,8 @@ mod tests {
             shadow_step_mm: shadow,
             sigma_max: 10.0,
             volumes: 2,
+            volumes_here: 2,
+            volumes_toward_light: 2,
         }
     }
 
@@ -134,6 +148,27 @@ mod tests {
         let d = glam::Vec3::new(1.0, 0.0, 1.0).normalize();
         assert!((longest_chord(lo, hi, d) - 64.0 * 2f32.sqrt()).abs() < 1e-3);
         assert_eq!(longest_chord(lo, hi, glam::Vec3::ZERO), (hi - lo).length());
+    }
+
+    /// 64 volumes side by side: a sample's loops visit its cell's few, so a frame takes
+    /// far fewer dispatches than if every sample visited all 64.
+    #[test]
+    fn the_world_grid_bounds_the_loops_by_a_cells_volumes() {
+        let mut b = bounds(0.5, 1.0);
+        b.volumes = 64;
+        b.volumes_here = 64;
+        b.volumes_toward_light = 64;
+        let all = b.iterations_per_sample(Method::L1);
+        b.volumes_here = 4;
+        b.volumes_toward_light = 15;
+        let few = b.iterations_per_sample(Method::L1);
+        assert!(few * 3 < all, "{few} against {all}");
+        let (per, n) = b.passes(Method::L1, Some(LOOP_BUDGET));
+        assert!(per as u64 * few <= LOOP_BUDGET && per as u64 * n as u64 >= b.primary_samples());
+        // A cell never counts more than the scene holds.
+        b.volumes_here = 100;
+        b.volumes_toward_light = 100;
+        assert_eq!(b.iterations_per_sample(Method::L1), all);
     }
 
     #[test]

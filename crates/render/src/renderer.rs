@@ -18,6 +18,7 @@ use crate::passes::{MAX_PASSES, MarchBounds, longest_chord, loop_budget};
 use crate::readback::{map_read, read_texture};
 use crate::shader::{Kernel, OutputFormat, compose};
 use crate::volumes::Pool;
+use lumivol_core::world_grid::WorldGrid;
 
 /// Pixels per workgroup side (the kernels' `@workgroup_size(8, 8)`).
 const WORKGROUP: u32 = 8;
@@ -37,6 +38,9 @@ struct SceneBuffers {
     lut: wgpu::Buffer,
     lut_sigma: wgpu::Buffer,
     majorants: wgpu::Buffer,
+    /// Which volumes each world cell lists, and their buffer (`world_cells`).
+    grid: WorldGrid,
+    cells: wgpu::Buffer,
     bounds: MarchBounds,
 }
 
@@ -257,6 +261,15 @@ impl Renderer {
             let segment_mm = b.uniform.segment_mm;
             b.uniform = SceneUniform::new(scene, b.uniform.volume_count);
             b.uniform.segment_mm = segment_mm;
+            set_grid(&mut b.uniform, &b.grid);
+            // The cells' sets towards the light follow the light: cells × volumes box
+            // tests, none per voxel.
+            if b.grid.light_dir != scene.light.dir() {
+                b.grid.set_light(scene.light.dir());
+                self.queue
+                    .write_buffer(&b.cells, 0, bytemuck::cast_slice(&cell_sets(&b.grid)));
+                b.bounds.volumes_toward_light = b.grid.most_toward_light();
+            }
             // A crop or a plane only changes the volume records' boxes and clip flags:
             // no table depends on them.
             let visible = scene.volumes.iter().filter(|v| v.visible);
@@ -336,6 +349,13 @@ impl Renderer {
         };
         let mut uniform = SceneUniform::new(scene, prepared.volumes.len() as u32);
         uniform.segment_mm = lumivol_core::traversal::segment_length(&prepared);
+        let placements: Vec<_> = prepared
+            .volumes
+            .iter()
+            .map(|v| (v.index_from_world, glam::UVec3::from(v.data.dims)))
+            .collect();
+        let grid = WorldGrid::new(&placements, scene.light.dir());
+        set_grid(&mut uniform, &grid);
         let (lo, hi) = scene.world_bounds().expect("validated: has volumes");
         let bounds = MarchBounds {
             diagonal_mm: (hi - lo).length(),
@@ -348,6 +368,8 @@ impl Renderer {
                 .map(|v| v.majorant.max_sigma.iter().copied().fold(0.0, f32::max))
                 .sum(),
             volumes: prepared.volumes.len(),
+            volumes_here: grid.most_here(),
+            volumes_toward_light: grid.most_toward_light(),
         };
         let u = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
         let s = wgpu::BufferUsages::STORAGE;
@@ -359,6 +381,12 @@ impl Renderer {
             lut: buf("lut", bytemuck::cast_slice(&lut), s),
             lut_sigma: buf("lut sigma", bytemuck::cast_slice(&lut_sigma), s),
             majorants: buf("majorants", bytemuck::cast_slice(&majorants), s),
+            cells: buf(
+                "world cells",
+                bytemuck::cast_slice(&cell_sets(&grid)),
+                s | wgpu::BufferUsages::COPY_DST,
+            ),
+            grid,
             bounds,
         });
         self.content = content;
@@ -403,10 +431,17 @@ impl Renderer {
     /// dummy texture and the pipelines).
     pub fn gpu_bytes(&self) -> u64 {
         let buffers = self.buffers.as_ref().map_or(0, |b| {
-            [&b.scene, &b.volumes, &b.lut, &b.lut_sigma, &b.majorants]
-                .iter()
-                .map(|x| x.size())
-                .sum()
+            [
+                &b.scene,
+                &b.volumes,
+                &b.lut,
+                &b.lut_sigma,
+                &b.majorants,
+                &b.cells,
+            ]
+            .iter()
+            .map(|x| x.size())
+            .sum()
         });
         let pages = self.page_bytes();
         self.volume_bytes()
@@ -727,6 +762,7 @@ impl Renderer {
         let pool = self.pool.as_ref().expect("set with the buffers");
         entries.push(entry(6, wgpu::BindingResource::TextureView(&pool.view)));
         entries.push(entry(7, pool.pages.as_entire_binding()));
+        entries.push(entry(8, b.cells.as_entire_binding()));
         entries.push(entry(14, wgpu::BindingResource::TextureView(view)));
         entries.push(entry(15, self.cut_rays.as_entire_binding()));
         entries.push(entry(16, self.march_states.as_entire_binding()));
@@ -990,6 +1026,27 @@ fn march_states(device: &wgpu::Device, pixels: u64) -> wgpu::Buffer {
     })
 }
 
+/// The grid's placement in the scene uniform.
+fn set_grid(uniform: &mut SceneUniform, grid: &WorldGrid) {
+    uniform.grid_origin = grid.origin.to_array();
+    uniform.grid_per_mm = grid.per_mm.to_array();
+    uniform.grid_dims = grid.dims.to_array();
+}
+
+/// The grid's cells as `world_grid.wgsl`'s `CellSets`: per cell its three slot sets,
+/// each as two u32 words, the low one first.
+fn cell_sets(grid: &WorldGrid) -> Vec<[u32; 6]> {
+    let words = |s: u64| [s as u32, (s >> 32) as u32];
+    (0..grid.cell_count())
+        .map(|c| {
+            let [a, b] = words(grid.here[c]);
+            let [r, t] = words(grid.reach[c]);
+            let [l, m] = words(grid.toward_light[c]);
+            [a, b, r, t, l, m]
+        })
+        .collect()
+}
+
 fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry { binding, resource }
 }
@@ -1035,6 +1092,7 @@ pub(crate) fn layout_entries(out: OutputFormat) -> Vec<wgpu::BindGroupLayoutEntr
         count: None,
     });
     entries.push(buffer(7, read));
+    entries.push(buffer(8, read));
     entries.push(wgpu::BindGroupLayoutEntry {
         binding: 14,
         visibility: vis,
