@@ -9,19 +9,18 @@ fn with_slot(m: vec2u, k: u32) -> vec2u {
     return select(vec2u(m.x | bit, m.y), vec2u(m.x, m.y | bit), k >= 32u);
 }
 
-// The lowest slot in *m, taken out of it (*m must not be empty).
+// The lowest slot in *m, taken out of it (*m must not be empty). Without a branch:
+// llvmpipe would run both of an if's sides.
 fn pop_slot(m: ptr<function, vec2u>) -> u32 {
-    if (*m).x != 0u {
-        let k = firstTrailingBit((*m).x);
-        (*m).x &= (*m).x - 1u;
-        return k;
-    }
-    let k = firstTrailingBit((*m).y);
-    (*m).y &= (*m).y - 1u;
-    return 32u + k;
+    let low = (*m).x != 0u;
+    let w = select((*m).y, (*m).x, low);
+    let k = firstTrailingBit(w);
+    let rest = w & (w - 1u);
+    *m = select(vec2u((*m).x, rest), vec2u(rest, (*m).y), low);
+    return select(32u + k, k, low);
 }
 
-// A cell's sets of volume slots.
+// A cell's sets of volume slots, as world_cells holds them (three vec2u).
 struct CellSets {
     // The volumes whose box meets the cell.
     here: vec2u,
@@ -37,18 +36,20 @@ fn cell_index(x: vec3f) -> vec3u {
     return vec3u(clamp(f, vec3f(0.0), vec3f(scene.grid_dims - 1u)));
 }
 
-fn cell_sets(x: vec3f) -> CellSets {
+// The flat index of x's cell, x fastest.
+fn cell_flat(x: vec3f) -> u32 {
     let i = cell_index(x);
     let n = scene.grid_dims;
-    return world_cells[i.x + n.x * (i.y + n.y * i.z)];
+    return i.x + n.x * (i.y + n.y * i.z);
 }
 
+// Each reads the one set its loop needs (llvmpipe reads storage lane by lane).
 fn volumes_at(x: vec3f) -> vec2u {
-    return cell_sets(x).here;
+    return world_cells[3u * cell_flat(x)];
 }
 
 fn volumes_in_reach(x: vec3f) -> vec2u {
-    return cell_sets(x).reach;
+    return world_cells[3u * cell_flat(x) + 1u];
 }
 
 // Every volume for a point outside the grid (no shadow ray starts there).
@@ -60,7 +61,7 @@ fn volumes_toward_light(x: vec3f) -> vec2u {
         let high = select(0u, select((1u << (n - 32u)) - 1u, 0xffffffffu, n >= 64u), n > 32u);
         return vec2u(low, high);
     }
-    return cell_sets(x).toward_light;
+    return world_cells[3u * cell_flat(x) + 2u];
 }
 
 fn in_grid(x: vec3f) -> bool {

@@ -176,6 +176,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 "bricks_stored": gpu.as_ref().map(|(_, r)| r.pool_bricks().0),
                 "bricks": gpu.as_ref().map(|(_, r)| r.pool_bricks().1),
                 "content_update_ms": updates.map(|u| round(u.1)),
+                "light_update_ms": updates.map(|u| round(u.2)),
+                // The world grid: its cells and the most volumes one of them lists.
+                "grid_cells": gpu.as_ref().and_then(|(_, r)| r.world_grid()).map(|g| g.cell_count()),
+                "grid_most_here": gpu.as_ref().and_then(|(_, r)| r.world_grid()).map(|g| g.most_here()),
                 "pipeline_ms": pipeline_ms.map(round),
             })
         );
@@ -198,7 +202,7 @@ fn time_cpu(warmup: u32, frames: u32, mut frame: impl FnMut()) -> Vec<f64> {
 
 /// Median CPU time (ms) of `set_scene` for a camera move and for a transfer-function
 /// edit of every volume; leaves `scene` set.
-fn scene_update_ms(r: &mut Renderer, scene: &lumivol_core::Scene) -> Result<(f64, f64)> {
+fn scene_update_ms(r: &mut Renderer, scene: &lumivol_core::Scene) -> Result<(f64, f64, f64)> {
     let time = |r: &mut Renderer, s: &lumivol_core::Scene| -> Result<f64> {
         let start = Instant::now();
         r.set_scene(s)?;
@@ -210,6 +214,15 @@ fn scene_update_ms(r: &mut Renderer, scene: &lumivol_core::Scene) -> Result<(f64
         moved.camera.position[0] += 1.0 + i as f32;
         view.push(time(r, &moved)?);
     }
+    // A light move also finds the world grid's sets towards the light again.
+    let mut light = Vec::new();
+    for i in 0..5 {
+        let mut moved = scene.clone();
+        let d = scene.light.dir();
+        let turned = glam::Quat::from_rotation_y(0.05 * (i + 1) as f32) * d;
+        moved.light.direction = turned.to_array();
+        light.push(time(r, &moved)?);
+    }
     let mut content = Vec::new();
     for i in 0..5 {
         let mut edited = scene.clone();
@@ -219,5 +232,5 @@ fn scene_update_ms(r: &mut Renderer, scene: &lumivol_core::Scene) -> Result<(f64
         content.push(time(r, &edited)?);
     }
     r.set_scene(scene)?;
-    Ok((stats(&view).0, stats(&content).0))
+    Ok((stats(&view).0, stats(&content).0, stats(&light).0))
 }

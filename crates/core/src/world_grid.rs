@@ -28,6 +28,10 @@ use crate::majorant::REACH_VOXELS;
 /// first). 64 bits hold `MAX_VOLUMES` slots.
 pub type SlotSet = u64;
 
+/// Where the cells that hold a volume hold on average this share of the volumes or
+/// more, the grid is one cell.
+pub const DENSE_SHARE: f32 = 0.75;
+
 /// The most cells along the grid's longest axis.
 pub const MAX_CELLS_PER_AXIS: u32 = 32;
 
@@ -86,7 +90,25 @@ impl WorldGrid {
             true => (Vec3::ZERO, Vec3::ONE),
             false => (lo, (hi - lo).max(Vec3::splat(1e-6))),
         };
-        let dims = grid_dims(extent, volumes.len());
+        let grid = Self::with_dims(
+            placed.clone(),
+            origin,
+            extent,
+            grid_dims(extent, volumes.len()),
+        );
+        // Volumes that mostly overlap (a registered pair) gain nothing from cells, and
+        // the primary ray's empty skip would stop at each cell's exit: one cell.
+        let mut grid = match grid.mean_here() >= DENSE_SHARE * volumes.len() as f32 {
+            true => Self::with_dims(placed, origin, extent, UVec3::ONE),
+            false => grid,
+        };
+        grid.set_light(light_dir);
+        grid
+    }
+
+    /// The grid of `dims` cells over the box from `origin` of size `extent`, without
+    /// the light's sets.
+    fn with_dims(placed: Vec<Placed>, origin: Vec3, extent: Vec3, dims: UVec3) -> Self {
         let per_mm = dims.as_vec3() / extent;
         let cells = (dims.x * dims.y * dims.z) as usize;
         let mut grid = WorldGrid {
@@ -97,7 +119,7 @@ impl WorldGrid {
             reach: vec![0; cells],
             toward_light: vec![0; cells],
             light_dir: Vec3::NAN,
-            all: match volumes.len() {
+            all: match placed.len() {
                 64 => u64::MAX,
                 n => (1u64 << n) - 1,
             },
@@ -107,8 +129,14 @@ impl WorldGrid {
             grid.mark(slot, p.lo, p.hi, false);
             grid.mark(slot, p.reach_lo, p.reach_hi, true);
         }
-        grid.set_light(light_dir);
         grid
+    }
+
+    /// The mean number of volumes a cell's `here` holds, over the cells that hold one.
+    pub fn mean_here(&self) -> f32 {
+        let held = self.here.iter().filter(|s| **s != 0);
+        let (sum, cells) = held.fold((0, 0), |(n, c), s| (n + s.count_ones(), c + 1));
+        sum as f32 / cells.max(1) as f32
     }
 
     /// Finds `toward_light` for a new light direction (a no-op for the same one).
@@ -118,25 +146,58 @@ impl WorldGrid {
         }
         self.light_dir = light_dir;
         let n = self.dims;
-        let placed = &self.placed;
-        let (origin, per_mm) = (self.origin, self.per_mm);
-        self.toward_light = (0..self.here.len())
-            .into_par_iter()
-            .map(|c| {
-                let c = c as u32;
-                let i = UVec3::new(c % n.x, (c / n.x) % n.y, c / (n.x * n.y));
-                // The cell's own faces: a point outside the grid takes every volume.
-                let lo = origin + i.as_vec3() / per_mm;
-                let hi = origin + (i + 1).as_vec3() / per_mm;
-                let mut set = 0;
-                for (slot, p) in placed.iter().enumerate() {
-                    if swept_meets(lo, hi, p.lo, p.hi, light_dir) {
-                        set |= 1 << slot;
+        // Per volume and axis, the interval of t over which the ray from each layer of
+        // cells along that axis lies in the volume's slab: a cell's ray meets the box
+        // where its three intervals (and t ≥ 0) overlap.
+        let spans: Vec<[Vec<(f32, f32)>; 3]> = self
+            .placed
+            .iter()
+            .map(|p| std::array::from_fn(|a| self.axis_spans(a, p.lo[a], p.hi[a], light_dir[a])))
+            .collect();
+        let layer = (n.x * n.y) as usize;
+        let mut sets = vec![0; self.here.len()];
+        sets.par_chunks_mut(layer).enumerate().for_each(|(k, out)| {
+            for (slot, [sx, sy, sz]) in spans.iter().enumerate() {
+                let (z0, z1) = sz[k];
+                for (j, &(y0, y1)) in sy.iter().enumerate() {
+                    let (t0, t1) = (z0.max(y0).max(0.0), z1.min(y1));
+                    if t0 > t1 {
+                        continue;
+                    }
+                    let row = &mut out[j * n.x as usize..(j + 1) * n.x as usize];
+                    for (cell, &(x0, x1)) in row.iter_mut().zip(sx) {
+                        if t0.max(x0) <= t1.min(x1) {
+                            *cell |= 1 << slot;
+                        }
                     }
                 }
-                set
+            }
+        });
+        self.toward_light = sets;
+    }
+
+    /// Along axis `a`, for each layer of cells, the interval of `t` over which the ray
+    /// `x + t·d` from some point `x` of the layer lies between `b_lo` and `b_hi`: `t·d`
+    /// within their Minkowski difference `[b_lo − c_hi, b_hi − c_lo]`, grown by the
+    /// cell margin (empty: `(∞, −∞)`; every `t` where `d` is 0 and the layer is inside).
+    fn axis_spans(&self, a: usize, b_lo: f32, b_hi: f32, d: f32) -> Vec<(f32, f32)> {
+        let size = 1.0 / self.per_mm[a];
+        let pad = size * CELL_MARGIN;
+        (0..self.dims[a])
+            .map(|i| {
+                let c_lo = self.origin[a] + i as f32 * size;
+                let lo = b_lo - (c_lo + size) - pad;
+                let hi = b_hi - c_lo + pad;
+                if d.abs() <= 1e-12 {
+                    return match lo <= 0.0 && hi >= 0.0 {
+                        true => (f32::NEG_INFINITY, f32::INFINITY),
+                        false => (f32::INFINITY, f32::NEG_INFINITY),
+                    };
+                }
+                let (u, v) = (lo / d, hi / d);
+                (u.min(v), u.max(v))
             })
-            .collect();
+            .collect()
     }
 
     /// Sets `slot`'s bit in every cell that the world box `[lo, hi]` meets.
@@ -175,21 +236,20 @@ impl WorldGrid {
         self.cell_range(x, 0.0)
     }
 
-    /// The cell's three sets at `x`: `(here, reach, toward_light)` (the last as its cell
-    /// keeps it, also outside the grid). Twin: world_grid.wgsl `cell_sets`.
-    pub fn cell_sets(&self, x: Vec3) -> (SlotSet, SlotSet, SlotSet) {
-        let c = self.flat(self.cell_index(x));
-        (self.here[c], self.reach[c], self.toward_light[c])
+    /// Where the cell of `x` lies in the cell lists (x fastest). Twin: world_grid.wgsl
+    /// `cell_flat`.
+    pub fn cell_flat(&self, x: Vec3) -> usize {
+        self.flat(self.cell_index(x))
     }
 
     /// The volumes whose box may hold `x`. Twin: world_grid.wgsl `volumes_at`.
     pub fn volumes_at(&self, x: Vec3) -> SlotSet {
-        self.here[self.flat(self.cell_index(x))]
+        self.here[self.cell_flat(x)]
     }
 
     /// The volumes whose majorant may reach `x`. Twin: world_grid.wgsl `volumes_in_reach`.
     pub fn volumes_in_reach(&self, x: Vec3) -> SlotSet {
-        self.reach[self.flat(self.cell_index(x))]
+        self.reach[self.cell_flat(x)]
     }
 
     /// The volumes a ray from `x` towards the light can cross: its cell's, or every
@@ -197,7 +257,7 @@ impl WorldGrid {
     /// matter, inside a volume's box). Twin: world_grid.wgsl `volumes_toward_light`.
     pub fn volumes_toward_light(&self, x: Vec3) -> SlotSet {
         match self.in_grid(x) {
-            true => self.toward_light[self.flat(self.cell_index(x))],
+            true => self.toward_light[self.cell_flat(x)],
             false => self.all,
         }
     }
@@ -286,29 +346,6 @@ fn cell_bounds(origin: Vec3, per_mm: Vec3, dims: UVec3, i: UVec3) -> (Vec3, Vec3
             outer(hi.z, i.z + 1 == dims.z, f32::INFINITY),
         ),
     )
-}
-
-/// Whether a ray from some point of the box `[c_lo, c_hi]` along `dir` meets the box
-/// `[b_lo, b_hi]`: whether `t·dir`, `t ≥ 0`, meets their Minkowski difference
-/// `[b_lo − c_hi, b_hi − c_lo]` (grown by the cell margin).
-fn swept_meets(c_lo: Vec3, c_hi: Vec3, b_lo: Vec3, b_hi: Vec3, dir: Vec3) -> bool {
-    let pad = (c_hi - c_lo).abs() * CELL_MARGIN;
-    let pad = Vec3::select(pad.is_finite_mask(), pad, Vec3::ZERO);
-    let lo = b_lo - c_hi - pad;
-    let hi = b_hi - c_lo + pad;
-    let (mut t0, mut t1) = (0.0f32, f32::INFINITY);
-    for a in 0..3 {
-        if dir[a].abs() <= 1e-12 {
-            if lo[a] > 0.0 || hi[a] < 0.0 {
-                return false;
-            }
-            continue;
-        }
-        let (u, v) = (lo[a] / dir[a], hi[a] / dir[a]);
-        t0 = t0.max(u.min(v));
-        t1 = t1.min(u.max(v));
-    }
-    t0 <= t1
 }
 
 /// The world boxes round a volume's index box and its majorant's reach.
@@ -430,6 +467,9 @@ mod tests {
         let g = WorldGrid::new(&tiles(1), Vec3::Z);
         assert_eq!(g.dims, UVec3::ONE);
         assert_eq!((g.here[0], g.reach[0], g.toward_light[0]), (1, 1, 1));
+        // Two volumes in one place: one cell.
+        let twice = [tiles(1)[0], tiles(1)[0]];
+        assert_eq!(WorldGrid::new(&twice, Vec3::Z).dims, UVec3::ONE);
         let mut g = WorldGrid::new(&tiles(2), Vec3::X);
         let before = g.toward_light.clone();
         g.set_light(Vec3::new(-1.0, 0.0, 0.0));

@@ -413,6 +413,12 @@ impl Renderer {
         self.pool.as_ref().map_or(0, |p| p.stored_voxel_bytes)
     }
 
+    /// The current scene's world grid: which volumes each cell lists
+    /// ([`lumivol_core::world_grid`]).
+    pub fn world_grid(&self) -> Option<&WorldGrid> {
+        self.buffers.as_ref().map(|b| &b.grid)
+    }
+
     /// Bytes of the current scene's page tables.
     pub fn page_bytes(&self) -> u64 {
         self.pool.as_ref().map_or(0, |p| p.pages.size())
