@@ -1,8 +1,9 @@
 // Boxes, bricks and the sample grid along a ray, and the loops over the volumes.
 // Twin: lumivol_core::traversal. Every per-volume function takes the volume's slot
 // (0..scene.volume_count) at run time: all slots read the one brick pool, so one
-// pipeline serves every volume count. A ray's own loops (its interval, its faces) go
-// over every volume; a point's go over the volumes of its world cell (world_grid.wgsl).
+// pipeline serves every volume count. A ray's own loops (its interval, its faces) and
+// the cut test's scan of the faces go over every volume; a point's go over the volumes
+// of its world cell (world_grid.wgsl).
 //
 // The loops test their end at the bottom. llvmpipe runs a loop's body once more, with
 // every lane off, after the iteration whose test at the top fails, and that pass costs

@@ -73,7 +73,11 @@ impl MarchBounds {
             // ambient segment every volume.
             // The crossed volumes are among those the cell lists towards the light.
             let crossed = self.volumes_toward_light.clamp(1, self.volumes.max(1)) as u64;
-            let shadow = substeps.saturating_mul(1 + 2 * crossed) + 2 * crossed;
+            // Once per ray: the boxes, the insertion of each crossed volume in order of
+            // entry (a pass for each, and up to crossed·(crossed − 1)/2 shifts in all)
+            // and the first values.
+            let per_ray = 2 * crossed + crossed + crossed * (crossed - 1) / 2;
+            let shadow = substeps.saturating_mul(1 + 2 * crossed) + per_ray;
             let ao = AO_DIRECTIONS.len() as u64 * (1 + AO_SEGMENTS.len() as u64 * (1 + v));
             n = n.saturating_add(shadow + ao);
         }
