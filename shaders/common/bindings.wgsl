@@ -111,7 +111,7 @@ struct Volume {
 // so that a point q in the brick samples at (q + xyz) · pool_inv_size
 // (lumivol_render::gpu_types::page_entry).
 @group(0) @binding(7) var<storage, read> pages: array<vec4f>;
-// The world grid's cells, x fastest, each its CellSets (world_grid.wgsl) as three
+// The world grid's cells, x fastest, each its three slot sets (world_grid.wgsl) as
 // vec2u: here, reach, toward_light.
 @group(0) @binding(8) var<storage, read> world_cells: array<vec2u>;
 @group(0) @binding(14) var output: texture_storage_2d<OUTPUT_FORMAT, write>;

@@ -20,15 +20,9 @@ fn pop_slot(m: ptr<function, vec2u>) -> u32 {
     return select(32u + k, k, low);
 }
 
-// A cell's sets of volume slots, as world_cells holds them (three vec2u).
-struct CellSets {
-    // The volumes whose box meets the cell.
-    here: vec2u,
-    // The volumes whose majorant reaches it.
-    reach: vec2u,
-    // The volumes a ray from the cell towards the light can cross.
-    toward_light: vec2u,
-}
+// A cell's sets of volume slots lie in world_cells (bindings.wgsl) as three vec2u:
+// here (the volumes whose box meets the cell), reach (those whose majorant reaches it)
+// and toward_light (those whose box a ray from the cell towards the light can cross).
 
 // The cell holding world point x; a point outside the grid takes the nearest cell.
 fn cell_index(x: vec3f) -> vec3u {

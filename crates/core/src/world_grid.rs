@@ -125,7 +125,8 @@ impl WorldGrid {
             },
             placed,
         };
-        for (slot, p) in grid.placed.clone().iter().enumerate() {
+        for slot in 0..grid.placed.len() {
+            let p = grid.placed[slot];
             grid.mark(slot, p.lo, p.hi, false);
             grid.mark(slot, p.reach_lo, p.reach_hi, true);
         }
@@ -293,11 +294,6 @@ impl WorldGrid {
     /// The most volumes any cell's `toward_light` holds.
     pub fn most_toward_light(&self) -> usize {
         most(&self.toward_light)
-    }
-
-    /// The most volumes any cell's `reach` holds.
-    pub fn most_in_reach(&self) -> usize {
-        most(&self.reach)
     }
 
     /// Cells in the grid.

@@ -1039,8 +1039,8 @@ fn set_grid(uniform: &mut SceneUniform, grid: &WorldGrid) {
     uniform.grid_dims = grid.dims.to_array();
 }
 
-/// The grid's cells as `world_grid.wgsl`'s `CellSets`: per cell its three slot sets,
-/// each as two u32 words, the low one first.
+/// The grid's cells as `world_cells` holds them (`world_grid.wgsl`): per cell its three
+/// slot sets, each as two u32 words, the low one first.
 fn cell_sets(grid: &WorldGrid) -> Vec<[u32; 6]> {
     let words = |s: u64| [s as u32, (s >> 32) as u32];
     (0..grid.cell_count())
