@@ -537,7 +537,8 @@ fn rays_a_driver_cuts_short_are_an_error() {
 
 /// A camera, light, step or crop change on a renderer that has the scene renders exactly
 /// what a renderer given the changed scene afresh renders (only the uniforms are
-/// rewritten), and a transfer-function change is not mistaken for one.
+/// rewritten), and a transfer-function change is not mistaken for one: it rebuilds the
+/// tables of the volume it changed and no other.
 #[test]
 fn view_changes_match_a_fresh_upload() {
     let ctx = context();
@@ -558,8 +559,19 @@ fn view_changes_match_a_fresh_upload() {
     });
     let mut retuned = cropped.clone();
     retuned.volumes[0].transfer_function = TransferFunction::preset("translucent").unwrap();
-    for s in [&moved, &cropped, &retuned] {
+    let mut hidden = retuned.clone();
+    hidden.volumes[0].visible = false;
+    // What each change costs in tables: none for a view change, one for one volume's
+    // new transfer function, none for hiding one (the other keeps its own).
+    for (s, built) in [
+        (&moved, 0),
+        (&cropped, 0),
+        (&retuned, 1),
+        (&hidden, 0),
+        (&retuned, 1),
+    ] {
         warm.set_scene(s).unwrap();
+        assert_eq!(warm.tables_built(), built);
         let mut fresh = Renderer::new(&ctx.device, &ctx.queue);
         fresh.set_scene(s).unwrap();
         for m in [Method::Phong, Method::L2] {

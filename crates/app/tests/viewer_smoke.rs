@@ -87,3 +87,40 @@ fn viewer_renders_frames_and_saves_a_screenshot() {
         "the clipped half is empty: {left} against {right}"
     );
 }
+
+/// `view --orbit N --edit` drives the camera and a transfer function for N frames,
+/// prints its JSON report and exits 0: a camera move builds no tables, and each edit
+/// builds the one volume's it changed.
+#[test]
+fn viewer_orbit_reports_its_cpu_time_per_frame() {
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        eprintln!("skipped: no DISPLAY (run under Xvfb, as .ci/run does)");
+        return;
+    }
+    let run = |edit: bool| {
+        let mut args = vec![
+            "view", "--demo", "pair", "--method", "phong", "--orbit", "3",
+        ];
+        args.extend(edit.then_some("--edit"));
+        let out = Command::new(env!("CARGO_BIN_EXE_lumivol"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        let line = stdout.lines().rev().find(|l| l.starts_with('{')).unwrap();
+        serde_json::from_str::<serde_json::Value>(line).unwrap()
+    };
+    let orbit = run(false);
+    assert_eq!(orbit["orbit_frames"], 3);
+    assert_eq!(orbit["tables_built"], 0);
+    let cpu = orbit["frame_cpu_ms"]["median"].as_f64().unwrap();
+    assert!(cpu > 0.0 && cpu.is_finite(), "{cpu}");
+    let edit = run(true);
+    assert_eq!(edit["tables_built"], 3, "one volume's tables a frame");
+    assert!(edit["set_scene_ms"]["median"].as_f64().unwrap() > 0.0);
+}

@@ -6,7 +6,7 @@ use glam::{Mat3, Mat4, Vec3, Vec4};
 use crate::camera::CameraFrame;
 use crate::clip::keeps;
 use crate::majorant::MajorantGrid;
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneVolume};
 use crate::settings::RenderSettings;
 use crate::transfer::{Lut, window};
 use crate::volume::{VolumeData, inside_box, sample_trilinear};
@@ -59,9 +59,45 @@ pub struct PreparedScene<'a> {
     pub max_albedo: f32,
 }
 
+/// A volume's tables that depend only on its voxels, window, transfer function and
+/// density (not on the camera, light, clip planes or crop): what a renderer may keep
+/// while only other volumes' tables change.
+#[derive(Clone, Debug)]
+pub struct VolumeTables {
+    /// The baked transfer function.
+    pub lut: Lut,
+    /// The per-brick extinction bound (per mm), O(voxels) to build.
+    pub majorant: MajorantGrid,
+}
+
+impl VolumeTables {
+    /// Bakes `v`'s transfer function and builds its majorant grid.
+    pub fn build(v: &SceneVolume) -> Self {
+        let lut = v.transfer_function.bake();
+        let window_inv_width = 1.0 / (v.window[1] - v.window[0]);
+        let majorant = MajorantGrid::build(
+            &v.data,
+            v.window[0],
+            window_inv_width,
+            &lut,
+            v.density_scale,
+        );
+        VolumeTables { lut, majorant }
+    }
+}
+
 impl<'a> PreparedScene<'a> {
     /// Prepares every visible volume of `scene`.
     pub fn new(scene: &'a Scene) -> Self {
+        Self::with_tables(scene, VolumeTables::build)
+    }
+
+    /// Prepares every visible volume of `scene` with the tables `tables` gives for it
+    /// (which must be [`VolumeTables::build`]'s for that volume, or a copy of them).
+    pub fn with_tables(
+        scene: &'a Scene,
+        mut tables: impl FnMut(&SceneVolume) -> VolumeTables,
+    ) -> Self {
         let planes: Vec<Vec4> = scene.clip_planes.iter().map(|p| p.equation()).collect();
         let volumes = scene
             .volumes
@@ -71,22 +107,13 @@ impl<'a> PreparedScene<'a> {
                 let index_from_world = v.data.world_from_index.inverse();
                 let (box_lo, box_hi) = v.index_box();
                 let gradient_to_world = Mat3::from_mat4(index_from_world).transpose();
-                let lut = v.transfer_function.bake();
-                let window_lo = v.window[0];
-                let window_inv_width = 1.0 / (v.window[1] - v.window[0]);
-                let majorant = MajorantGrid::build(
-                    &v.data,
-                    window_lo,
-                    window_inv_width,
-                    &lut,
-                    v.density_scale,
-                );
+                let VolumeTables { lut, majorant } = tables(v);
                 PreparedVolume {
                     data: &v.data,
                     index_from_world,
                     gradient_to_world,
-                    window_lo,
-                    window_inv_width,
+                    window_lo: v.window[0],
+                    window_inv_width: 1.0 / (v.window[1] - v.window[0]),
                     lut,
                     density: v.density_scale,
                     majorant,

@@ -457,6 +457,65 @@ mod tests {
         }
     }
 
+    /// Rotated, anisotropic and flipped volumes far from the world origin: a point
+    /// whose index coordinates fall in a volume's box (or its reach) finds it in its
+    /// cell, and a ray towards the light that enters the box has it in its light set.
+    #[test]
+    fn rotated_volumes_far_away_are_found_by_their_index_boxes() {
+        let far = Vec3::new(5000.0, -3000.0, 2000.0);
+        let mut rng = crate::rng::Rng::new(11, 2, 0);
+        let mut vols = Vec::new();
+        for k in 0..27u32 {
+            let at = far + 40.0 * Vec3::new((k % 3) as f32, (k / 3 % 3) as f32, (k / 9) as f32);
+            let axis = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;
+            let spacing = Vec3::new(0.8, -1.25, 2.0); // y flipped, z anisotropic
+            let world_from_index = Mat4::from_translation(at)
+                * Mat4::from_axis_angle(axis.normalize(), 6.0 * rng.next_f32())
+                * Mat4::from_scale(spacing);
+            vols.push((world_from_index.inverse(), UVec3::new(16, 12, 9)));
+        }
+        let dir = Vec3::new(-0.4, 0.7, 0.6).normalize();
+        let g = WorldGrid::new(&vols, dir);
+        assert!(g.cell_count() > 1, "27 disjoint volumes take several cells");
+        let in_box = |m: Mat4, d: UVec3, x: Vec3, grow: f32| {
+            let p = m.transform_point3(x);
+            p.cmpge(Vec3::splat(-0.5 - grow)).all() && p.cmple(d.as_vec3() - 0.5 + grow).all()
+        };
+        let (mut inside, mut crossed) = (0, 0);
+        for _ in 0..20_000 {
+            let u = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+            let x = far + Vec3::splat(-30.0) + u * 140.0;
+            for (slot, &(m, d)) in vols.iter().enumerate() {
+                let bit = 1u64 << slot;
+                if in_box(m, d, x, 0.0) {
+                    inside += 1;
+                    assert_ne!(g.volumes_at(x) & bit, 0, "{x} in volume {slot}");
+                }
+                if in_box(m, d, x, REACH_VOXELS) {
+                    assert_ne!(g.volumes_in_reach(x) & bit, 0, "{x} in reach of {slot}");
+                }
+            }
+        }
+        for _ in 0..2_000 {
+            let u = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+            let x = far + Vec3::splat(-30.0) + u * 140.0;
+            for s in 0..300 {
+                let y = x + s as f32 * 0.5 * dir;
+                for (slot, &(m, d)) in vols.iter().enumerate() {
+                    if in_box(m, d, y, 0.0) {
+                        crossed += 1;
+                        let bit = 1u64 << slot;
+                        assert_ne!(g.volumes_toward_light(x) & bit, 0, "{x} {slot}");
+                    }
+                }
+            }
+        }
+        assert!(
+            inside > 200 && crossed > 2_000,
+            "{inside} points in, {crossed} ray steps in"
+        );
+    }
+
     /// One volume takes one cell holding it; the light's sets move with the light.
     #[test]
     fn one_volume_is_one_cell_and_the_light_is_found_again() {

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use lumivol_core::Method;
 use lumivol_core::path::{PathImage, mean_and_error};
-use lumivol_core::prepared::PreparedScene;
+use lumivol_core::prepared::{PreparedScene, VolumeTables};
 use lumivol_core::transfer::LUT_SIZE;
 use lumivol_core::{Image, Scene};
 use wgpu::util::DeviceExt;
@@ -152,6 +152,11 @@ pub struct Renderer {
     /// What the uploaded tables were built from, per visible volume: a scene that shows
     /// the same is a view change and updates the uniform only.
     content: Vec<VolumeContent>,
+    /// The visible volumes' tables, in `content`'s order: a content change rebuilds
+    /// only the tables of the volumes whose content changed.
+    tables: Vec<VolumeTables>,
+    /// How many volumes' tables the last `set_scene` built.
+    tables_built: usize,
 }
 
 /// A running accumulation: paths of the path tracer, or march frames with new jitter;
@@ -233,6 +238,8 @@ impl Renderer {
             memory_budget: DEFAULT_MEMORY_BUDGET,
             buffers: None,
             content: Vec::new(),
+            tables: Vec::new(),
+            tables_built: 0,
         }
     }
 
@@ -254,6 +261,7 @@ impl Renderer {
             .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
         // Any change restarts a path-traced accumulation.
         self.path = None;
+        self.tables_built = 0;
         let content = VolumeContent::of(scene);
         let same = content.len() == self.content.len()
             && content.iter().zip(&self.content).all(|(a, b)| a.same(b));
@@ -318,7 +326,22 @@ impl Renderer {
             self.pool = Some(pool);
         }
         let pool = self.pool.as_ref().expect("built above");
-        let prepared = PreparedScene::new(scene);
+        // A volume whose content is unchanged keeps its tables (wherever it now sits).
+        let (old_content, old_tables) = (&self.content, &self.tables);
+        let mut built = 0;
+        let mut tables = Vec::with_capacity(content.len());
+        let prepared = PreparedScene::with_tables(scene, |v| {
+            let c = &content[tables.len()];
+            let t = match old_content.iter().position(|o| o.same(c)) {
+                Some(i) => old_tables[i].clone(),
+                None => {
+                    built += 1;
+                    VolumeTables::build(v)
+                }
+            };
+            tables.push(t.clone());
+            t
+        });
         let mut vols = [<VolumeUniform as bytemuck::Zeroable>::zeroed(); MAX_VOLUMES];
         let mut lut = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
         let mut lut_sigma = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
@@ -389,8 +412,18 @@ impl Renderer {
             grid,
             bounds,
         });
+        drop(prepared);
         self.content = content;
+        self.tables = tables;
+        self.tables_built = built;
         Ok(())
+    }
+
+    /// How many volumes' tables (baked transfer function and majorant grid, O(voxels))
+    /// the last [`Renderer::set_scene`] built: 0 after a camera, light or settings
+    /// change, 1 after one volume's window, transfer function or density changed.
+    pub fn tables_built(&self) -> usize {
+        self.tables_built
     }
 
     /// GPU memory held for the current scene's voxels, in bytes: the brick pool's

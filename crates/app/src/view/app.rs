@@ -12,6 +12,7 @@ use lumivol_render::{FrameTimer, RenderTarget, Renderer};
 
 use super::clip_panel::draw_outlines;
 use super::loading::Loader;
+use super::orbit::OrbitProbe;
 use super::panels::{PanelActions, controls, light_from_disc};
 use super::recent::{Recent, default_store, recent_menu};
 use super::shortcuts::{self, Shortcut, next_screenshot_path};
@@ -50,6 +51,8 @@ pub struct ViewerApp {
     device_lost: Arc<Mutex<Option<String>>>,
     loader: Loader,
     recent: Recent,
+    /// `--orbit`: drives the camera and measures the viewer's CPU time per frame.
+    orbit: Option<OrbitProbe>,
 }
 
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -59,6 +62,7 @@ impl ViewerApp {
         rs: egui_wgpu::RenderState,
         state: ViewerState,
         plan: Option<ScreenshotPlan>,
+        orbit: Option<OrbitProbe>,
     ) -> Self {
         let renderer = Renderer::new(&rs.device, &rs.queue);
         let timer = FrameTimer::new(&rs.device, &rs.queue);
@@ -85,6 +89,7 @@ impl ViewerApp {
             device_lost,
             loader: Loader::default(),
             recent: Recent::load(default_store()),
+            orbit,
         }
     }
 
@@ -329,7 +334,15 @@ impl ViewerApp {
         }
         self.state.still_samples = 0;
         self.state.still_noise = None;
-        if let Err(e) = self.renderer.set_scene(&scene) {
+        let t = std::time::Instant::now();
+        let set = self.renderer.set_scene(&scene);
+        if let Some(o) = &mut self.orbit {
+            o.uploaded(
+                t.elapsed().as_secs_f64() * 1e3,
+                self.renderer.tables_built(),
+            );
+        }
+        if let Err(e) = set {
             self.state.error = Some(e.to_string());
             if let Some(good) = self.last_good.clone() {
                 self.state.scene = good;
@@ -463,6 +476,22 @@ impl ViewerApp {
     }
 }
 
+impl ViewerApp {
+    /// `--orbit`: ends the frame's measurement; prints the report and closes once done.
+    fn orbit_frame(&mut self, ui: &egui::Ui) {
+        let Some(o) = &mut self.orbit else { return };
+        o.updated(self.state.frame_ms.take().map(|f| f.0));
+        if o.done() {
+            let size = self.target.as_ref().map(|t| t.size);
+            println!("{}", o.report(self.state.method.name(), size));
+            self.orbit = None;
+            ui.send_viewport_cmd(egui::ViewportCommand::Close);
+        } else {
+            ui.ctx().request_repaint();
+        }
+    }
+}
+
 fn save_color_image(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
     let [w, h] = img.size;
     let rgb: Vec<u8> = img
@@ -476,6 +505,9 @@ fn save_color_image(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
 
 impl eframe::App for ViewerApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        if let Some(o) = &mut self.orbit {
+            o.begin(&mut self.state);
+        }
         let dropped: Vec<PathBuf> = ui.input(|i| {
             i.raw
                 .dropped_files
@@ -543,7 +575,7 @@ impl eframe::App for ViewerApp {
                 let avail = ui.available_size();
                 let ppp = ui.pixels_per_point();
                 let was = self.interacting;
-                self.interacting = ui.ctx().dragged_id().is_some();
+                self.interacting = ui.ctx().dragged_id().is_some() || self.orbit.is_some();
                 if was && !self.interacting {
                     self.state.touch();
                 }
@@ -566,5 +598,6 @@ impl eframe::App for ViewerApp {
                 }
             });
         self.screenshots(ui);
+        self.orbit_frame(ui);
     }
 }

@@ -3,6 +3,7 @@
 mod app;
 mod clip_panel;
 mod loading;
+mod orbit;
 mod panels;
 mod recent;
 mod shortcuts;
@@ -39,6 +40,15 @@ pub struct ViewArgs {
     /// with new jitter (not with `--method path`, which path-traces it).
     #[arg(long)]
     pub refine: bool,
+    /// Measure the viewer's own CPU time per frame: orbit the camera by 1° a frame, as
+    /// a left-drag does (half resolution, doubled steps), for this many frames after 5
+    /// warm-up frames, print one JSON line of the times and exit.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub orbit: Option<u32>,
+    /// With `--orbit`: also change the selected volume's transfer function every frame,
+    /// as dragging one of its points does.
+    #[arg(long, requires = "orbit")]
+    pub edit: bool,
 }
 
 impl Default for ViewArgs {
@@ -49,6 +59,8 @@ impl Default for ViewArgs {
             frames: 3,
             method: crate::render_cmd::MethodArg::Interactive(lumivol_core::Method::L2),
             refine: false,
+            orbit: None,
+            edit: false,
         }
     }
 }
@@ -72,6 +84,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
         path,
         after_frames: args.frames.max(1),
     });
+    let orbit = args.orbit.map(|n| orbit::OrbitProbe::new(n, args.edit));
     let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
     setup.device_descriptor = Arc::new(|adapter: &wgpu::Adapter| wgpu::DeviceDescriptor {
         label: Some("lumivol viewer"),
@@ -94,7 +107,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
                 .wgpu_render_state
                 .clone()
                 .ok_or("the wgpu renderer did not start")?;
-            Ok(Box::new(ViewerApp::new(rs, state, plan)))
+            Ok(Box::new(ViewerApp::new(rs, state, plan, orbit)))
         }),
     )
     .map_err(|e| {

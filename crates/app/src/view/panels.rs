@@ -279,7 +279,7 @@ fn volumes(ui: &mut egui::Ui, state: &mut ViewerState) {
 }
 
 fn volume_details(ui: &mut egui::Ui, state: &mut ViewerState, i: usize) {
-    let [min, max] = state.scene.volumes[i].data.value_range();
+    let [min, max] = state.value_range(i);
     let span = (max - min).max(1e-6);
     let v = &mut state.scene.volumes[i];
     let mut changed = false;

@@ -2,7 +2,7 @@
 //! method and the edits the panels make. Kept free of wgpu so the UI logic is tested
 //! headlessly.
 
-use std::sync::Arc;
+use std::sync::{Arc, Weak};
 
 use lumivol_core::scene::{AutoKind, percentile};
 use lumivol_core::transfer::{ControlPoint, PRESETS, TransferFunction};
@@ -39,6 +39,9 @@ pub struct ViewerState {
     /// The accumulation's relative noise (rms standard error / rms mean), refreshed
     /// every [`NOISE_EVERY`] samples per pixel.
     pub still_noise: Option<f64>,
+    /// Each shown volume's value range, found once: the panels ask for it every frame
+    /// and it takes a pass over the voxels.
+    ranges: Vec<(Weak<VolumeData>, [f32; 2])>,
 }
 
 /// What the viewer renders while the view is still; dragging always shows one frame of
@@ -92,6 +95,7 @@ impl ViewerState {
             still: StillMode::Frame,
             still_samples: 0,
             still_noise: None,
+            ranges: Vec::new(),
         }
     }
 
@@ -154,6 +158,23 @@ impl ViewerState {
             v.transfer_function = tf;
             self.dirty = true;
         }
+    }
+
+    /// Volume `i`'s minimum and maximum physical value ([`VolumeData::value_range`]),
+    /// remembered per voxel data (volumes that were removed are forgotten).
+    pub fn value_range(&mut self, i: usize) -> [f32; 2] {
+        let data = &self.scene.volumes[i].data;
+        let known = self
+            .ranges
+            .iter()
+            .find(|(w, _)| w.strong_count() > 0 && std::ptr::eq(w.as_ptr(), Arc::as_ptr(data)));
+        if let Some((_, r)) = known {
+            return *r;
+        }
+        let r = data.value_range();
+        self.ranges.retain(|(w, _)| w.strong_count() > 0);
+        self.ranges.push((Arc::downgrade(data), r));
+        r
     }
 
     /// Gives volume `i` preset `name` made for its modality, with the window that
@@ -286,6 +307,24 @@ mod tests {
             1,
             "one point stays"
         );
+    }
+
+    #[test]
+    fn value_ranges_are_remembered_per_voxel_data() {
+        let mut s = state();
+        let (a, b) = (
+            s.scene.volumes[0].data.clone(),
+            s.scene.volumes[1].data.clone(),
+        );
+        assert_eq!(s.value_range(0), a.value_range());
+        assert_eq!(s.value_range(1), b.value_range());
+        assert_eq!(s.value_range(0), a.value_range(), "asked again");
+        // New voxels in the same place are new data: their own range, not the old one.
+        let mut scaled = (*a).clone();
+        scaled.value_scale *= 2.0;
+        s.scene.volumes[0].data = Arc::new(scaled);
+        assert_eq!(s.value_range(0), s.scene.volumes[0].data.value_range());
+        assert_ne!(s.value_range(0), a.value_range());
     }
 
     #[test]
