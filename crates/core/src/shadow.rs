@@ -62,11 +62,13 @@ struct ShadowSpan {
 type Spans = SmallVec<[ShadowSpan; 8]>;
 
 /// The [`ShadowSpan`] of each volume a shadow ray starting at `ray.origin` crosses, in
-/// scene order, and the ray's last exit (mm; 0 when it meets no volume). The ray's
+/// order of entry (scene order among equal entries, as the kernel's insertion sort
+/// leaves them), and the ray's last exit (mm; 0 when it meets no volume). The ray's
 /// steps visit these only: a volume it never enters holds none of its matter and bounds
-/// none of its steps (the kernel loops over these, not over all volumes).
+/// none of its steps (the kernel loops over these, not over all volumes). Summing them
+/// in the kernel's order keeps the two depths equal to the bit, not just to rounding.
 fn shadow_spans(scene: &PreparedScene, ray: &Ray) -> (Spans, f32) {
-    let spans: Spans = (scene.volumes.iter().enumerate())
+    let mut spans: Spans = (scene.volumes.iter().enumerate())
         .filter_map(|(volume, v)| {
             ray_box(v, ray).map(|span| ShadowSpan {
                 volume,
@@ -75,30 +77,33 @@ fn shadow_spans(scene: &PreparedScene, ray: &Ray) -> (Spans, f32) {
             })
         })
         .collect();
+    // Stable, and `>` on f32 as the kernel's (so −0 and +0 entries stay in scene order).
+    spans.sort_by(|a, b| (a.span.0.partial_cmp(&b.span.0)).unwrap_or(std::cmp::Ordering::Equal));
     let exit = spans.iter().fold(0.0f32, |m, s| m.max(s.span.1));
     (spans, exit)
 }
 
-/// The summed optical depth of the crossed volumes along the shadow step `[s0, s1]` (mm
-/// along `ray`, [`volume_step_depth`]), each volume's value moved on to the step's end;
-/// and whether any of them may hold matter there (when none does, empty-space skipping
-/// may jump).
+/// Adds to `tau` the optical depth of each crossed volume along the shadow step
+/// `[s0, s1]` (mm along `ray`, [`volume_step_depth`]), one volume after another as the
+/// kernel does, each volume's value moved on to the step's end; and says whether any of
+/// them may hold matter there (when none does, empty-space skipping may jump).
 fn shadow_step(
     scene: &PreparedScene,
     ray: &Ray,
     (s0, s1): (f32, f32),
     spans: &mut [ShadowSpan],
-) -> (f32, bool) {
+    tau: &mut f32,
+) -> bool {
     let x = ray.origin + s1 * ray.dir;
-    let (mut tau, mut matter) = (0.0f32, false);
+    let mut matter = false;
     for sp in spans.iter_mut() {
         let v = &scene.volumes[sp.volume];
         let b = volume_value(v, x);
-        tau += volume_step_depth(v, ray, sp.span, (s0, s1), (sp.end, b));
+        *tau += volume_step_depth(v, ray, sp.span, (s0, s1), (sp.end, b));
         matter |= matches!(b, VolumeValue::At(_));
         sp.end = b;
     }
-    (tau, matter)
+    matter
 }
 
 /// Optical depth from world point `x` along unit `dir` to the last box exit (or until it
@@ -128,8 +133,7 @@ pub fn shadow_depth(
     let (mut s, mut tau) = (0.0f32, 0.0f32);
     while s < t_exit {
         let len = h.min(t_exit - s);
-        let (depth, matter) = shadow_step(scene, &ray, (s, s + len), &mut spans);
-        tau += depth;
+        let matter = shadow_step(scene, &ray, (s, s + len), &mut spans, &mut tau);
         if tau >= tau_stop {
             return tau;
         }
