@@ -791,3 +791,210 @@ fn refining_averages_jittered_frames_like_the_cpu() {
     let prepared = PreparedScene::new(&pair);
     assert!(lumivol_core::march::refine(&prepared, Method::L1, (w, h), 0).is_err());
 }
+
+/// The world grid's WGSL lookups (`shaders/common/world_grid.wgsl`) called directly on
+/// the GPU give their twins' answers (`lumivol_core::world_grid`): each point's cell,
+/// its three slot sets, and how far a ray stays in its cell. Rotated, flipped,
+/// anisotropic volumes far from the origin, and side-by-side tiles; points in, around
+/// and outside the grid.
+#[test]
+fn world_grid_lookups_equal_the_cpu_twin() {
+    use lumivol_core::world_grid::WorldGrid;
+    use wgpu::util::DeviceExt;
+    let ctx = context();
+    let far = Vec3::new(5000.0, -3000.0, 2000.0);
+    let mut rng = lumivol_core::rng::Rng::new(5, 9, 0);
+    let mut rotated = Vec::new();
+    for k in 0..27u32 {
+        let at = far + 40.0 * Vec3::new((k % 3) as f32, (k / 3 % 3) as f32, (k / 9) as f32);
+        let axis = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;
+        let m = Mat4::from_translation(at)
+            * Mat4::from_axis_angle(axis.normalize(), 6.0 * rng.next_f32())
+            * Mat4::from_scale(Vec3::new(0.8, -1.25, 2.0));
+        rotated.push((m.inverse(), glam::UVec3::new(16, 12, 9), far));
+    }
+    let tiles: Vec<_> = (0..64u32)
+        .map(|k| {
+            let at = Vec3::new((k % 8) as f32 * 8.0, (k / 8) as f32 * 8.0, 0.0);
+            (
+                Mat4::from_translation(-at),
+                glam::UVec3::new(8, 8, 64),
+                Vec3::ZERO,
+            )
+        })
+        .collect();
+    let light = Vec3::new(-0.4, 0.7, 0.6).normalize();
+    for vols in [rotated, tiles] {
+        let centre = vols[0].2;
+        let placements: Vec<_> = vols.iter().map(|&(m, d, _)| (m, d)).collect();
+        let grid = WorldGrid::new(&placements, light);
+        assert!(grid.cell_count() > 1);
+        let n = 4096;
+        let (mut points, mut dirs) = (Vec::new(), Vec::new());
+        for _ in 0..n {
+            let u = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+            points.push(
+                (centre + Vec3::splat(-40.0) + u * 180.0)
+                    .extend(0.0)
+                    .to_array(),
+            );
+            let d = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;
+            dirs.push(d.normalize().extend(0.0).to_array());
+        }
+        let words = |s: u64| [s as u32, (s >> 32) as u32];
+        let cells: Vec<[u32; 2]> = (0..grid.cell_count())
+            .flat_map(|c| {
+                [
+                    words(grid.here[c]),
+                    words(grid.reach[c]),
+                    words(grid.toward_light[c]),
+                ]
+            })
+            .collect();
+        let mut uniform = [0u32; 12];
+        for a in 0..3 {
+            uniform[a] = grid.origin[a].to_bits();
+            uniform[4 + a] = grid.per_mm[a].to_bits();
+            uniform[8 + a] = grid.dims[a];
+        }
+        uniform[3] = vols.len() as u32;
+        let init = |contents: &[u8], usage| {
+            ctx.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: None,
+                    contents,
+                    usage,
+                })
+        };
+        let s = wgpu::BufferUsages::STORAGE;
+        let buffers = [
+            init(bytemuck::cast_slice(&uniform), wgpu::BufferUsages::UNIFORM),
+            init(bytemuck::cast_slice(&cells), s),
+            init(bytemuck::cast_slice(&points), s),
+            init(bytemuck::cast_slice(&dirs), s),
+        ];
+        let out_size = (n * 2 * 16) as u64;
+        let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: out_size,
+            usage: s | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let read = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: out_size,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("world grid probe"),
+                source: wgpu::ShaderSource::Wgsl(grid_probe_wgsl().into()),
+            });
+        let pipeline = ctx
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: None,
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        let entries: Vec<_> = buffers
+            .iter()
+            .chain([&out])
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        });
+        submit(&ctx, |enc| {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.dispatch_workgroups((n as u32).div_ceil(64), 1, 1);
+            drop(pass);
+            enc.copy_buffer_to_buffer(&out, 0, &read, 0, out_size);
+        });
+        let slice = read.slice(..);
+        slice.map_async(wgpu::MapMode::Read, |r| r.unwrap());
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .unwrap();
+        let got: Vec<[u32; 4]> = bytemuck::cast_slice(&slice.get_mapped_range().unwrap()).to_vec();
+        let set = |lo: u32, hi: u32| u64::from(lo) | u64::from(hi) << 32;
+        let mut outside = 0;
+        for i in 0..n {
+            let (x, d) = (Vec3::from_slice(&points[i]), Vec3::from_slice(&dirs[i]));
+            let [a, b] = [got[2 * i], got[2 * i + 1]];
+            outside += !grid.in_grid(x) as usize;
+            assert_eq!(set(a[0], a[1]), grid.volumes_at(x), "here at {x}");
+            assert_eq!(set(a[2], a[3]), grid.volumes_in_reach(x), "reach at {x}");
+            assert_eq!(
+                set(b[0], b[1]),
+                grid.volumes_toward_light(x),
+                "light at {x}"
+            );
+            assert_eq!(b[2] as usize, grid.cell_flat(x), "cell of {x}");
+            let (gpu, cpu) = (f32::from_bits(b[3]), grid.cell_exit(x, d));
+            match cpu.is_finite() {
+                true => assert!((gpu - cpu).abs() <= 1e-4 * (1.0 + cpu), "exit {gpu} {cpu}"),
+                false => assert!(gpu >= 1e30, "exit {gpu} where the CPU's is {cpu}"),
+            }
+        }
+        assert!(
+            outside > 100 && outside < n - 100,
+            "{outside} of {n} outside"
+        );
+    }
+}
+
+/// `world_grid.wgsl` with just the bindings it reads, and a kernel that writes what it
+/// answers for each point.
+fn grid_probe_wgsl() -> String {
+    let prefix = r#"
+struct GridScene {
+    grid_origin: vec3f,
+    volume_count: u32,
+    grid_per_mm: vec3f,
+    pad0: u32,
+    grid_dims: vec3u,
+    pad1: u32,
+}
+@group(0) @binding(0) var<uniform> scene: GridScene;
+@group(0) @binding(1) var<storage, read> world_cells: array<vec2u>;
+@group(0) @binding(2) var<storage, read> points: array<vec4f>;
+@group(0) @binding(3) var<storage, read> dirs: array<vec4f>;
+@group(0) @binding(4) var<storage, read_write> answers: array<vec4u>;
+"#;
+    let kernel = r#"
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3u) {
+    let i = id.x;
+    if i >= arrayLength(&points) {
+        return;
+    }
+    let x = points[i].xyz;
+    answers[2u * i] = vec4u(volumes_at(x), volumes_in_reach(x));
+    answers[2u * i + 1u] = vec4u(
+        volumes_toward_light(x),
+        cell_flat(x),
+        bitcast<u32>(cell_exit(x, dirs[i].xyz)),
+    );
+}
+"#;
+    let source = lumivol_render::shader::module_source;
+    let big = (source("bindings").unwrap().lines())
+        .find(|l| l.starts_with("const BIG"))
+        .expect("bindings.wgsl defines BIG");
+    let grid = source("world_grid").unwrap();
+    format!("{big}\n{prefix}{grid}{kernel}")
+}
