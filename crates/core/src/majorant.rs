@@ -4,7 +4,8 @@
 //! It serves empty-space skipping (a zero means no matter can be sampled there) and the
 //! path tracer's delta and ratio tracking (a local majorant instead of one global bound,
 //! which would waste thousands of null collisions in empty space). It must be rebuilt
-//! when the transfer function, window or density scale changes.
+//! when the transfer function, window or density scale changes: per brick, from the
+//! bricks' value ranges ([`BrickRanges`]), which depend on the voxels alone.
 
 use glam::{Mat3, Vec3};
 
@@ -31,25 +32,27 @@ pub struct MajorantGrid {
 /// accounting for the one extra voxel a trilinear sample reads.
 pub const REACH_VOXELS: f32 = (BRICK - 1) as f32;
 
-impl MajorantGrid {
-    /// Builds the grid from the voxels, window, LUT and density scale.
-    pub fn build(
-        data: &VolumeData,
-        window_lo: f32,
-        inv_width: f32,
-        lut: &Lut,
-        density: f32,
-    ) -> Self {
+/// Each brick's lowest and highest physical voxel value (the first voxel of the next
+/// brick included: samples between the two interpolate it). They depend on the voxels
+/// alone, so a renderer keeps them while the window, transfer function or density
+/// changes, and the majorant grid is then rebuilt per brick, not per voxel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BrickRanges {
+    /// Bricks along x, y, z.
+    pub bricks: [u32; 3],
+    /// `(lowest, highest)` physical value per brick, x fastest.
+    pub ranges: Vec<(f32, f32)>,
+}
+
+impl BrickRanges {
+    /// One pass over `data`'s voxels.
+    pub fn of(data: &VolumeData) -> Self {
         let [nx, ny, nz] = data.dims;
         let bricks = [nx.div_ceil(BRICK), ny.div_ceil(BRICK), nz.div_ceil(BRICK)];
-        let count = (bricks[0] * bricks[1] * bricks[2]) as usize;
-        let mut raw = vec![0.0f32; count];
-        let bidx = |b: [u32; 3]| (b[0] + bricks[0] * (b[1] + bricks[1] * b[2])) as usize;
+        let mut ranges = Vec::with_capacity((bricks[0] * bricks[1] * bricks[2]) as usize);
         for bz in 0..bricks[2] {
             for by in 0..bricks[1] {
                 for bx in 0..bricks[0] {
-                    // Include the first voxel of the next brick: samples between the two
-                    // interpolate it.
                     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
                     for k in bz * BRICK..=((bz + 1) * BRICK).min(nz - 1) {
                         for j in by * BRICK..=((by + 1) * BRICK).min(ny - 1) {
@@ -60,15 +63,49 @@ impl MajorantGrid {
                             }
                         }
                     }
-                    let (s_lo, s_hi) = (
-                        window(lo, window_lo, inv_width),
-                        window(hi, window_lo, inv_width),
-                    );
-                    raw[bidx([bx, by, bz])] =
-                        lut.max_sigma(s_lo.min(s_hi), s_lo.max(s_hi)) * density;
+                    ranges.push((lo, hi));
                 }
             }
         }
+        BrickRanges { bricks, ranges }
+    }
+}
+
+impl MajorantGrid {
+    /// Builds the grid from the voxels, window, LUT and density scale.
+    pub fn build(
+        data: &VolumeData,
+        window_lo: f32,
+        inv_width: f32,
+        lut: &Lut,
+        density: f32,
+    ) -> Self {
+        let ranges = BrickRanges::of(data);
+        Self::from_ranges(data, &ranges, window_lo, inv_width, lut, density)
+    }
+
+    /// [`MajorantGrid::build`] from `data`'s [`BrickRanges`], found before: the same
+    /// grid, at a cost per brick.
+    pub fn from_ranges(
+        data: &VolumeData,
+        ranges: &BrickRanges,
+        window_lo: f32,
+        inv_width: f32,
+        lut: &Lut,
+        density: f32,
+    ) -> Self {
+        let bricks = ranges.bricks;
+        let count = ranges.ranges.len();
+        let bidx = |b: [u32; 3]| (b[0] + bricks[0] * (b[1] + bricks[1] * b[2])) as usize;
+        let raw: Vec<f32> = (ranges.ranges.iter())
+            .map(|&(lo, hi)| {
+                let (s_lo, s_hi) = (
+                    window(lo, window_lo, inv_width),
+                    window(hi, window_lo, inv_width),
+                );
+                lut.max_sigma(s_lo.min(s_hi), s_lo.max(s_hi)) * density
+            })
+            .collect();
         let mut max_sigma = vec![0.0f32; count];
         for bz in 0..bricks[2] {
             for by in 0..bricks[1] {

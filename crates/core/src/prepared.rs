@@ -5,7 +5,7 @@ use glam::{Mat3, Mat4, Vec3, Vec4};
 
 use crate::camera::CameraFrame;
 use crate::clip::keeps;
-use crate::majorant::MajorantGrid;
+use crate::majorant::{BrickRanges, MajorantGrid};
 use crate::scene::{Scene, SceneVolume};
 use crate::settings::RenderSettings;
 use crate::transfer::{Lut, window};
@@ -73,12 +73,19 @@ pub struct VolumeTables {
 impl VolumeTables {
     /// Bakes `v`'s transfer function and builds its majorant grid.
     pub fn build(v: &SceneVolume) -> Self {
+        Self::with_ranges(v, &BrickRanges::of(&v.data))
+    }
+
+    /// [`VolumeTables::build`] from the [`BrickRanges`] of `v`'s voxels, found before:
+    /// a cost per brick, not per voxel.
+    pub fn with_ranges(v: &SceneVolume, ranges: &BrickRanges) -> Self {
         let lut = v.transfer_function.bake();
-        let window_inv_width = 1.0 / (v.window[1] - v.window[0]);
-        let majorant = MajorantGrid::build(
+        let inv_width = 1.0 / (v.window[1] - v.window[0]);
+        let majorant = MajorantGrid::from_ranges(
             &v.data,
+            ranges,
             v.window[0],
-            window_inv_width,
+            inv_width,
             &lut,
             v.density_scale,
         );

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use lumivol_core::Method;
+use lumivol_core::majorant::BrickRanges;
 use lumivol_core::path::{PathImage, mean_and_error};
 use lumivol_core::prepared::{PreparedScene, VolumeTables};
 use lumivol_core::transfer::LUT_SIZE;
@@ -157,6 +158,9 @@ pub struct Renderer {
     tables: Vec<VolumeTables>,
     /// How many volumes' tables the last `set_scene` built.
     tables_built: usize,
+    /// The visible volumes' voxels with their bricks' value ranges, which a window,
+    /// transfer-function or density change keeps (the tables' only pass over voxels).
+    ranges: Vec<(Arc<lumivol_core::volume::VolumeData>, Arc<BrickRanges>)>,
 }
 
 /// A running accumulation: paths of the path tracer, or march frames with new jitter;
@@ -240,6 +244,7 @@ impl Renderer {
             content: Vec::new(),
             tables: Vec::new(),
             tables_built: 0,
+            ranges: Vec::new(),
         }
     }
 
@@ -326,19 +331,24 @@ impl Renderer {
             self.pool = Some(pool);
         }
         let pool = self.pool.as_ref().expect("built above");
-        // A volume whose content is unchanged keeps its tables (wherever it now sits).
-        let (old_content, old_tables) = (&self.content, &self.tables);
+        // A volume whose content is unchanged keeps its tables (wherever it now sits),
+        // and one whose voxels are unchanged its bricks' value ranges.
+        let (old_content, old_tables, old_ranges) = (&self.content, &self.tables, &self.ranges);
         let mut built = 0;
         let mut tables = Vec::with_capacity(content.len());
+        let mut ranges = Vec::with_capacity(content.len());
         let prepared = PreparedScene::with_tables(scene, |v| {
             let c = &content[tables.len()];
+            let known = old_ranges.iter().find(|(d, _)| Arc::ptr_eq(d, &v.data));
+            let r = known.map_or_else(|| Arc::new(BrickRanges::of(&v.data)), |(_, r)| r.clone());
             let t = match old_content.iter().position(|o| o.same(c)) {
                 Some(i) => old_tables[i].clone(),
                 None => {
                     built += 1;
-                    VolumeTables::build(v)
+                    VolumeTables::with_ranges(v, &r)
                 }
             };
+            ranges.push((v.data.clone(), r));
             tables.push(t.clone());
             t
         });
@@ -415,6 +425,7 @@ impl Renderer {
         drop(prepared);
         self.content = content;
         self.tables = tables;
+        self.ranges = ranges;
         self.tables_built = built;
         Ok(())
     }
