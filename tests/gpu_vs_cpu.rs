@@ -545,6 +545,11 @@ fn view_changes_match_a_fresh_upload() {
     let mut warm = Renderer::new(&ctx.device, &ctx.queue);
     let scene = demo_scene("pair").unwrap();
     warm.set_scene(&scene).unwrap();
+    assert_eq!(
+        warm.tables_built(),
+        2,
+        "the first scene builds every volume's"
+    );
     warm.render_image(Method::L2, 32, 24).unwrap();
     let mut moved = scene.clone();
     moved.camera.position[0] += 40.0;
@@ -561,23 +566,43 @@ fn view_changes_match_a_fresh_upload() {
     retuned.volumes[0].transfer_function = TransferFunction::preset("translucent").unwrap();
     let mut hidden = retuned.clone();
     hidden.volumes[0].visible = false;
-    // What each change costs in tables: none for a view change, one for one volume's
-    // new transfer function, none for hiding one (the other keeps its own).
-    for (s, built) in [
+    let mut rewindowed = retuned.clone();
+    rewindowed.volumes[1].window[1] *= 1.1;
+    let mut denser = rewindowed.clone();
+    denser.volumes[0].density_scale *= 1.5;
+    // New voxels (scaled values) under the same TF: their own tables and brick ranges,
+    // never the old ones' (whose bounds would leave matter out).
+    let mut copied = denser.clone();
+    let mut voxels = (*copied.volumes[1].data).clone();
+    voxels.value_scale *= 1.3;
+    copied.volumes[1].data = Arc::new(voxels);
+    let mut swapped = copied.clone();
+    swapped.volumes.swap(0, 1);
+    // What each change costs in tables: none for a view change, one for each volume
+    // whose window, TF, density or voxels changed or that is shown again, none for
+    // hiding one or for reordering (each keeps its own, wherever it now sits).
+    let changes = [
         (&moved, 0),
         (&cropped, 0),
         (&retuned, 1),
         (&hidden, 0),
         (&retuned, 1),
-    ] {
+        (&rewindowed, 1),
+        (&denser, 1),
+        (&copied, 1),
+        (&swapped, 0),
+    ];
+    for (i, (s, built)) in changes.into_iter().enumerate() {
         warm.set_scene(s).unwrap();
-        assert_eq!(warm.tables_built(), built);
+        assert_eq!(warm.tables_built(), built, "change {i}");
         let mut fresh = Renderer::new(&ctx.device, &ctx.queue);
         fresh.set_scene(s).unwrap();
         for m in [Method::Phong, Method::L2] {
-            assert_eq!(
-                warm.render_image(m, 32, 24).unwrap(),
-                fresh.render_image(m, 32, 24).unwrap()
+            let same =
+                warm.render_image(m, 32, 24).unwrap() == fresh.render_image(m, 32, 24).unwrap();
+            assert!(
+                same,
+                "change {i}, {m:?}: the warm renderer's image is not a fresh one's"
             );
         }
     }
@@ -841,16 +866,7 @@ fn world_grid_lookups_equal_the_cpu_twin() {
             let d = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;
             dirs.push(d.normalize().extend(0.0).to_array());
         }
-        let words = |s: u64| [s as u32, (s >> 32) as u32];
-        let cells: Vec<[u32; 2]> = (0..grid.cell_count())
-            .flat_map(|c| {
-                [
-                    words(grid.here[c]),
-                    words(grid.reach[c]),
-                    words(grid.toward_light[c]),
-                ]
-            })
-            .collect();
+        let cells = lumivol_render::gpu_types::world_cells(&grid);
         let mut uniform = [0u32; 12];
         for a in 0..3 {
             uniform[a] = grid.origin[a].to_bits();

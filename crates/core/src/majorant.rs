@@ -96,6 +96,12 @@ impl MajorantGrid {
     ) -> Self {
         let bricks = ranges.bricks;
         let count = ranges.ranges.len();
+        debug_assert_eq!(
+            bricks,
+            data.dims.map(|n| n.div_ceil(BRICK)),
+            "{}'s ranges",
+            data.name
+        );
         let bidx = |b: [u32; 3]| (b[0] + bricks[0] * (b[1] + bricks[1] * b[2])) as usize;
         let raw: Vec<f32> = (ranges.ranges.iter())
             .map(|&(lo, hi)| {

@@ -96,25 +96,29 @@ impl VolumeTables {
 impl<'a> PreparedScene<'a> {
     /// Prepares every visible volume of `scene`.
     pub fn new(scene: &'a Scene) -> Self {
-        Self::with_tables(scene, VolumeTables::build)
+        let tables = scene.volumes.iter().filter(|v| v.visible);
+        Self::with_tables(scene, tables.map(VolumeTables::build).collect())
     }
 
-    /// Prepares every visible volume of `scene` with the tables `tables` gives for it
-    /// (which must be [`VolumeTables::build`]'s for that volume, or a copy of them).
-    pub fn with_tables(
-        scene: &'a Scene,
-        mut tables: impl FnMut(&SceneVolume) -> VolumeTables,
-    ) -> Self {
+    /// Prepares every visible volume of `scene` with `tables`: one per visible volume,
+    /// in scene order, each [`VolumeTables::build`]'s for that volume or a copy of them.
+    pub fn with_tables(scene: &'a Scene, tables: Vec<VolumeTables>) -> Self {
+        let visible = scene.volumes.iter().filter(|v| v.visible);
+        assert_eq!(
+            visible.count(),
+            tables.len(),
+            "one table set per visible volume"
+        );
         let planes: Vec<Vec4> = scene.clip_planes.iter().map(|p| p.equation()).collect();
         let volumes = scene
             .volumes
             .iter()
             .filter(|v| v.visible)
-            .map(|v| {
+            .zip(tables)
+            .map(|(v, VolumeTables { lut, majorant })| {
                 let index_from_world = v.data.world_from_index.inverse();
                 let (box_lo, box_hi) = v.index_box();
                 let gradient_to_world = Mat3::from_mat4(index_from_world).transpose();
-                let VolumeTables { lut, majorant } = tables(v);
                 PreparedVolume {
                     data: &v.data,
                     index_from_world,

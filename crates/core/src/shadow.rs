@@ -65,8 +65,9 @@ type Spans = SmallVec<[ShadowSpan; 8]>;
 /// order of entry (scene order among equal entries, as the kernel's insertion sort
 /// leaves them), and the ray's last exit (mm; 0 when it meets no volume). The ray's
 /// steps visit these only: a volume it never enters holds none of its matter and bounds
-/// none of its steps (the kernel loops over these, not over all volumes). Summing them
-/// in the kernel's order keeps the two depths equal to the bit, not just to rounding.
+/// none of its steps (the kernel loops over these, not over all volumes). Summed in
+/// the kernel's order, the two depths add the same terms in the same order; what is
+/// left between them is each term's own rounding (filtering, `exp`).
 fn shadow_spans(scene: &PreparedScene, ray: &Ray) -> (Spans, f32) {
     let mut spans: Spans = (scene.volumes.iter().enumerate())
         .filter_map(|(volume, v)| {

@@ -477,6 +477,11 @@ mod tests {
         let dir = Vec3::new(-0.4, 0.7, 0.6).normalize();
         let g = WorldGrid::new(&vols, dir);
         assert!(g.cell_count() > 1, "27 disjoint volumes take several cells");
+        assert!(
+            g.mean_here() < 3.0,
+            "a cell lists the few volumes near it: {}",
+            g.mean_here()
+        );
         let in_box = |m: Mat4, d: UVec3, x: Vec3, grow: f32| {
             let p = m.transform_point3(x);
             p.cmpge(Vec3::splat(-0.5 - grow)).all() && p.cmple(d.as_vec3() - 0.5 + grow).all()

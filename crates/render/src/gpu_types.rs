@@ -9,6 +9,7 @@ use lumivol_core::l2_paper::scatter_pattern;
 use lumivol_core::pool::{POOL_BRICK, Page};
 use lumivol_core::prepared::PreparedVolume;
 use lumivol_core::transfer::LUT_SIZE;
+use lumivol_core::world_grid::WorldGrid;
 
 /// Volume slots per frame: the length of the uniform array of volume records (224
 /// bytes each). Every slot reads the one brick-pool atlas, and one pipeline per method
@@ -250,6 +251,21 @@ impl VolumeUniform {
             _pad_inv: 0.0,
         }
     }
+}
+
+/// The grid's cells as the kernels' `world_cells` binding holds them (`world_grid.wgsl`):
+/// per cell its three slot sets (`here`, `reach`, `toward_light`), each as two u32
+/// words, the low one first.
+pub fn world_cells(grid: &WorldGrid) -> Vec<[u32; 6]> {
+    let words = |s: u64| [s as u32, (s >> 32) as u32];
+    (0..grid.cell_count())
+        .map(|c| {
+            let [a, b] = words(grid.here[c]);
+            let [r, t] = words(grid.reach[c]);
+            let [l, m] = words(grid.toward_light[c]);
+            [a, b, r, t, l, m]
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ use lumivol_core::{Image, Scene};
 use wgpu::util::DeviceExt;
 
 use crate::error::RenderError;
-use crate::gpu_types::{MAX_VOLUMES, SceneUniform, VolumeUniform};
+use crate::gpu_types::{MAX_VOLUMES, SceneUniform, VolumeUniform, world_cells};
 use crate::passes::{MAX_PASSES, MarchBounds, longest_chord, loop_budget};
 use crate::readback::{map_read, read_texture};
 use crate::shader::{Kernel, OutputFormat, compose};
@@ -150,17 +150,12 @@ pub struct Renderer {
     /// rounds its blends (see [`crate::filter_probe`]).
     widen_u8: bool,
     buffers: Option<SceneBuffers>,
-    /// What the uploaded tables were built from, per visible volume: a scene that shows
-    /// the same is a view change and updates the uniform only.
-    content: Vec<VolumeContent>,
-    /// The visible volumes' tables, in `content`'s order: a content change rebuilds
-    /// only the tables of the volumes whose content changed.
-    tables: Vec<VolumeTables>,
+    /// Per visible volume, what its uploaded tables were built from and the tables: a
+    /// scene that shows the same is a view change and updates the uniform only, and a
+    /// content change rebuilds only the changed volumes' tables.
+    kept: Vec<KeptVolume>,
     /// How many volumes' tables the last `set_scene` built.
     tables_built: usize,
-    /// The visible volumes' voxels with their bricks' value ranges, which a window,
-    /// transfer-function or density change keeps (the tables' only pass over voxels).
-    ranges: Vec<(Arc<lumivol_core::volume::VolumeData>, Arc<BrickRanges>)>,
 }
 
 /// A running accumulation: paths of the path tracer, or march frames with new jitter;
@@ -172,6 +167,46 @@ struct Accumulation {
     height: u32,
     max_depth: u32,
     samples: u32,
+}
+
+/// A visible volume's content, its tables and its bricks' value ranges (which depend on
+/// its voxels alone, so a window, transfer-function or density change keeps them).
+struct KeptVolume {
+    content: VolumeContent,
+    tables: VolumeTables,
+    ranges: Arc<BrickRanges>,
+}
+
+/// Each visible volume of `scene` as [`KeptVolume`]: a volume of `kept` showing the same
+/// content lends its tables, wherever it now sits; the others' tables are built, from
+/// the value ranges of a kept volume with the same voxels where there is one. Also how
+/// many volumes' tables were built.
+fn keep_or_build(kept: &[KeptVolume], scene: &Scene) -> (Vec<KeptVolume>, usize) {
+    let mut built = 0;
+    let next = (scene.volumes.iter().filter(|v| v.visible))
+        .map(|v| {
+            let content = VolumeContent::of_volume(v);
+            if let Some(k) = kept.iter().find(|k| k.content.same(&content)) {
+                let (tables, ranges) = (k.tables.clone(), k.ranges.clone());
+                return KeptVolume {
+                    content,
+                    tables,
+                    ranges,
+                };
+            }
+            built += 1;
+            let same_voxels = kept.iter().find(|k| Arc::ptr_eq(&k.content.data, &v.data));
+            let ranges = same_voxels
+                .map_or_else(|| Arc::new(BrickRanges::of(&v.data)), |k| k.ranges.clone());
+            let tables = VolumeTables::with_ranges(v, &ranges);
+            KeptVolume {
+                content,
+                tables,
+                ranges,
+            }
+        })
+        .collect();
+    (next, built)
 }
 
 /// What a visible volume's GPU tables (LUT, majorant grid, volume record) depend on.
@@ -186,14 +221,16 @@ struct VolumeContent {
 impl VolumeContent {
     fn of(scene: &Scene) -> Vec<Self> {
         let visible = scene.volumes.iter().filter(|v| v.visible);
-        visible
-            .map(|v| VolumeContent {
-                data: v.data.clone(),
-                window: v.window,
-                transfer_function: v.transfer_function.clone(),
-                density_scale: v.density_scale,
-            })
-            .collect()
+        visible.map(Self::of_volume).collect()
+    }
+
+    fn of_volume(v: &lumivol_core::SceneVolume) -> Self {
+        VolumeContent {
+            data: v.data.clone(),
+            window: v.window,
+            transfer_function: v.transfer_function.clone(),
+            density_scale: v.density_scale,
+        }
     }
 
     fn same(&self, other: &Self) -> bool {
@@ -241,10 +278,8 @@ impl Renderer {
             pool: None,
             memory_budget: DEFAULT_MEMORY_BUDGET,
             buffers: None,
-            content: Vec::new(),
-            tables: Vec::new(),
+            kept: Vec::new(),
             tables_built: 0,
-            ranges: Vec::new(),
         }
     }
 
@@ -256,10 +291,12 @@ impl Renderer {
     }
 
     /// Uploads `scene`: the brick pool (kept while the same volumes are shown in the
-    /// same order, so changing a transfer function uploads only small tables), baked transfer functions,
-    /// majorant grids and uniforms. When the visible volumes, windows, transfer functions
-    /// and densities are those already uploaded — a camera, light or settings change —
-    /// only the uniform is rebuilt: no work in proportion to the voxels.
+    /// same order, so changing a transfer function uploads only small tables), baked
+    /// transfer functions, majorant grids and uniforms. When the visible volumes,
+    /// windows, transfer functions and densities are those already uploaded — a camera,
+    /// light or settings change — only the uniform is rebuilt: no work in proportion to
+    /// the voxels. Otherwise only the tables of volumes whose content changed are built
+    /// ([`Renderer::tables_built`]), per brick where their voxels are unchanged.
     pub fn set_scene(&mut self, scene: &Scene) -> Result<(), RenderError> {
         scene
             .validate()
@@ -268,8 +305,11 @@ impl Renderer {
         self.path = None;
         self.tables_built = 0;
         let content = VolumeContent::of(scene);
-        let same = content.len() == self.content.len()
-            && content.iter().zip(&self.content).all(|(a, b)| a.same(b));
+        let same = content.len() == self.kept.len()
+            && content
+                .iter()
+                .zip(&self.kept)
+                .all(|(a, b)| a.same(&b.content));
         if let (true, Some(b)) = (same, self.buffers.as_mut()) {
             let segment_mm = b.uniform.segment_mm;
             b.uniform = SceneUniform::new(scene, b.uniform.volume_count);
@@ -280,7 +320,7 @@ impl Renderer {
             if b.grid.light_dir != scene.light.dir() {
                 b.grid.set_light(scene.light.dir());
                 self.queue
-                    .write_buffer(&b.cells, 0, bytemuck::cast_slice(&cell_sets(&b.grid)));
+                    .write_buffer(&b.cells, 0, bytemuck::cast_slice(&world_cells(&b.grid)));
                 b.bounds.volumes_toward_light = b.grid.most_toward_light();
             }
             // A crop or a plane only changes the volume records' boxes and clip flags:
@@ -331,27 +371,9 @@ impl Renderer {
             self.pool = Some(pool);
         }
         let pool = self.pool.as_ref().expect("built above");
-        // A volume whose content is unchanged keeps its tables (wherever it now sits),
-        // and one whose voxels are unchanged its bricks' value ranges.
-        let (old_content, old_tables, old_ranges) = (&self.content, &self.tables, &self.ranges);
-        let mut built = 0;
-        let mut tables = Vec::with_capacity(content.len());
-        let mut ranges = Vec::with_capacity(content.len());
-        let prepared = PreparedScene::with_tables(scene, |v| {
-            let c = &content[tables.len()];
-            let known = old_ranges.iter().find(|(d, _)| Arc::ptr_eq(d, &v.data));
-            let r = known.map_or_else(|| Arc::new(BrickRanges::of(&v.data)), |(_, r)| r.clone());
-            let t = match old_content.iter().position(|o| o.same(c)) {
-                Some(i) => old_tables[i].clone(),
-                None => {
-                    built += 1;
-                    VolumeTables::with_ranges(v, &r)
-                }
-            };
-            ranges.push((v.data.clone(), r));
-            tables.push(t.clone());
-            t
-        });
+        let (kept, built) = keep_or_build(&self.kept, scene);
+        let prepared =
+            PreparedScene::with_tables(scene, kept.iter().map(|k| k.tables.clone()).collect());
         let mut vols = [<VolumeUniform as bytemuck::Zeroable>::zeroed(); MAX_VOLUMES];
         let mut lut = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
         let mut lut_sigma = Vec::with_capacity(MAX_VOLUMES * LUT_SIZE);
@@ -416,23 +438,24 @@ impl Renderer {
             majorants: buf("majorants", bytemuck::cast_slice(&majorants), s),
             cells: buf(
                 "world cells",
-                bytemuck::cast_slice(&cell_sets(&grid)),
+                bytemuck::cast_slice(&world_cells(&grid)),
                 s | wgpu::BufferUsages::COPY_DST,
             ),
             grid,
             bounds,
         });
         drop(prepared);
-        self.content = content;
-        self.tables = tables;
-        self.ranges = ranges;
+        self.kept = kept;
         self.tables_built = built;
         Ok(())
     }
 
-    /// How many volumes' tables (baked transfer function and majorant grid, O(voxels))
-    /// the last [`Renderer::set_scene`] built: 0 after a camera, light or settings
-    /// change, 1 after one volume's window, transfer function or density changed.
+    /// How many volumes' tables (baked transfer function and majorant grid) the last
+    /// [`Renderer::set_scene`] built: 0 after a camera, light, settings, crop or clip
+    /// change or after hiding a volume; 1 for each volume whose window, transfer
+    /// function, density or voxels changed, or that is shown again or for the first
+    /// time (only those with new voxels pass over them: the others' bricks' value ranges
+    /// are kept).
     pub fn tables_built(&self) -> usize {
         self.tables_built
     }
@@ -1081,20 +1104,6 @@ fn set_grid(uniform: &mut SceneUniform, grid: &WorldGrid) {
     uniform.grid_origin = grid.origin.to_array();
     uniform.grid_per_mm = grid.per_mm.to_array();
     uniform.grid_dims = grid.dims.to_array();
-}
-
-/// The grid's cells as `world_cells` holds them (`world_grid.wgsl`): per cell its three
-/// slot sets, each as two u32 words, the low one first.
-fn cell_sets(grid: &WorldGrid) -> Vec<[u32; 6]> {
-    let words = |s: u64| [s as u32, (s >> 32) as u32];
-    (0..grid.cell_count())
-        .map(|c| {
-            let [a, b] = words(grid.here[c]);
-            let [r, t] = words(grid.reach[c]);
-            let [l, m] = words(grid.toward_light[c]);
-            [a, b, r, t, l, m]
-        })
-        .collect()
 }
 
 fn entry(binding: u32, resource: wgpu::BindingResource<'_>) -> wgpu::BindGroupEntry<'_> {

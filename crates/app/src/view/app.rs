@@ -417,6 +417,20 @@ impl ViewerApp {
         }
     }
 
+    /// `--orbit`: ends the frame's measurement; prints the report and closes once done.
+    fn orbit_frame(&mut self, ui: &egui::Ui) {
+        let Some(o) = &mut self.orbit else { return };
+        o.updated(self.state.frame_ms);
+        if o.done() {
+            let size = self.target.as_ref().map(|t| t.size);
+            println!("{}", o.report(self.state.method.name(), size));
+            self.orbit = None;
+            ui.send_viewport_cmd(egui::ViewportCommand::Close);
+        } else {
+            ui.ctx().request_repaint();
+        }
+    }
+
     fn screenshots(&mut self, ui: &egui::Ui) {
         let due = self
             .plan
@@ -471,22 +485,6 @@ impl ViewerApp {
             }
         }
         if self.plan.is_some() || self.shot_requested {
-            ui.ctx().request_repaint();
-        }
-    }
-}
-
-impl ViewerApp {
-    /// `--orbit`: ends the frame's measurement; prints the report and closes once done.
-    fn orbit_frame(&mut self, ui: &egui::Ui) {
-        let Some(o) = &mut self.orbit else { return };
-        o.updated(self.state.frame_ms.take().map(|f| f.0));
-        if o.done() {
-            let size = self.target.as_ref().map(|t| t.size);
-            println!("{}", o.report(self.state.method.name(), size));
-            self.orbit = None;
-            ui.send_viewport_cmd(egui::ViewportCommand::Close);
-        } else {
             ui.ctx().request_repaint();
         }
     }

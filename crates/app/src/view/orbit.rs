@@ -44,6 +44,9 @@ pub struct OrbitProbe {
     /// This frame's start (wall, thread CPU ms) and its cost so far.
     open: Option<(Instant, f64, FrameCost)>,
     gpu_ms: Vec<f64>,
+    /// The GPU time last taken into `gpu_ms`: the timer's reading stays shown until a
+    /// new frame replaces it, and each reading counts once.
+    last_gpu: Option<(f64, u32, u32)>,
 }
 
 impl OrbitProbe {
@@ -56,6 +59,7 @@ impl OrbitProbe {
             costs: Vec::new(),
             open: None,
             gpu_ms: Vec::new(),
+            last_gpu: None,
         }
     }
 
@@ -70,23 +74,27 @@ impl OrbitProbe {
         }
         self.open = Some((now.0, now.1, FrameCost::default()));
         state.scene.camera.orbit(YAW_PER_FRAME, 0.0);
-        if self.edit && !state.scene.volumes.is_empty() {
-            let tf = &mut state.scene.volumes[state.selected].transfer_function;
-            // Up and down by 2 % on alternate frames, as a point dragged to and fro.
-            let k = if self.costs.len().is_multiple_of(2) {
-                0.98
-            } else {
-                1.0 / 0.98
-            };
-            let most = tf
-                .points
-                .iter_mut()
-                .max_by(|a, b| a.opacity.total_cmp(&b.opacity));
-            if let Some(p) = most {
-                p.opacity = (p.opacity * k).clamp(0.0, 1.0);
-            }
+        if self.edit {
+            self.drag_point(state);
         }
         state.touch();
+    }
+
+    /// Moves the selected volume's most opaque transfer-function point up and down by
+    /// 2 % on alternate frames, as a point dragged to and fro.
+    fn drag_point(&self, state: &mut ViewerState) {
+        let Some(v) = state.scene.volumes.get_mut(state.selected) else {
+            return;
+        };
+        let k = if self.costs.len().is_multiple_of(2) {
+            0.98
+        } else {
+            1.0 / 0.98
+        };
+        let points = v.transfer_function.points.iter_mut();
+        if let Some(p) = points.max_by(|a, b| a.opacity.total_cmp(&b.opacity)) {
+            p.opacity = (p.opacity * k).clamp(0.0, 1.0);
+        }
     }
 
     /// Records `set_scene`'s wall time and the tables it built.
@@ -97,14 +105,17 @@ impl OrbitProbe {
         }
     }
 
-    /// Ends the app's update of this frame, given the frame's GPU time if the timer
-    /// read one.
-    pub fn updated(&mut self, gpu_ms: Option<f64>) {
+    /// Ends the app's update of this frame, given the last GPU frame time the viewer
+    /// shows (ms, and the size it was rendered at): a new reading is counted.
+    pub fn updated(&mut self, gpu: Option<(f64, u32, u32)>) {
         if let Some((_, cpu, cost)) = &mut self.open {
             cost.update_cpu_ms = thread_cpu_ms() - *cpu;
         }
-        if self.costs.len() >= WARMUP_FRAMES {
-            self.gpu_ms.extend(gpu_ms);
+        if gpu != self.last_gpu {
+            self.last_gpu = gpu;
+            if self.costs.len() >= WARMUP_FRAMES {
+                self.gpu_ms.extend(gpu.map(|g| g.0));
+            }
         }
     }
 
@@ -113,8 +124,8 @@ impl OrbitProbe {
         self.costs.len() >= WARMUP_FRAMES + self.frames
     }
 
-    /// The measured frames' costs as one JSON object: median, 90th percentile and
-    /// maximum of each time, in ms.
+    /// The measured frames' costs as one JSON object: the nearest-rank median, 90th
+    /// percentile and maximum of each time, in ms.
     pub fn report(&self, method: &str, render_size: Option<[u32; 2]>) -> serde_json::Value {
         let kept = &self.costs[WARMUP_FRAMES.min(self.costs.len())..];
         let stats = |f: fn(&FrameCost) -> f64| summary(kept.iter().map(f).collect());
@@ -133,7 +144,8 @@ impl OrbitProbe {
     }
 }
 
-/// Median, 90th percentile and maximum of `v` (null when empty).
+/// The nearest-rank median and 90th percentile (the value at rank `round(q·(n − 1))`)
+/// and the maximum of `v` (null when empty).
 fn summary(mut v: Vec<f64>) -> serde_json::Value {
     if v.is_empty() {
         return serde_json::Value::Null;

@@ -319,12 +319,16 @@ mod tests {
         assert_eq!(s.value_range(0), a.value_range());
         assert_eq!(s.value_range(1), b.value_range());
         assert_eq!(s.value_range(0), a.value_range(), "asked again");
+        assert_eq!(s.ranges.len(), 2, "one scan per voxel data");
         // New voxels in the same place are new data: their own range, not the old one.
+        let old = a.value_range();
         let mut scaled = (*a).clone();
         scaled.value_scale *= 2.0;
         s.scene.volumes[0].data = Arc::new(scaled);
+        drop(a);
         assert_eq!(s.value_range(0), s.scene.volumes[0].data.value_range());
-        assert_ne!(s.value_range(0), a.value_range());
+        assert_ne!(s.value_range(0), old);
+        assert_eq!(s.ranges.len(), 2, "the dropped data's range is forgotten");
     }
 
     #[test]
