@@ -66,7 +66,8 @@ pub struct PreparedScene<'a> {
 pub struct VolumeTables {
     /// The baked transfer function.
     pub lut: Lut,
-    /// The per-brick extinction bound (per mm), O(voxels) to build.
+    /// The per-brick extinction bound (per mm): one pass over the voxels, or a cost per
+    /// brick from their [`BrickRanges`] found before ([`VolumeTables::with_ranges`]).
     pub majorant: MajorantGrid,
 }
 

@@ -444,7 +444,6 @@ impl Renderer {
             grid,
             bounds,
         });
-        drop(prepared);
         self.kept = kept;
         self.tables_built = built;
         Ok(())
@@ -454,8 +453,9 @@ impl Renderer {
     /// [`Renderer::set_scene`] built: 0 after a camera, light, settings, crop or clip
     /// change or after hiding a volume; 1 for each volume whose window, transfer
     /// function, density or voxels changed, or that is shown again or for the first
-    /// time (only those with new voxels pass over them: the others' bricks' value ranges
-    /// are kept).
+    /// time. Only those with new voxels, or shown again (a hidden volume's bricks' value
+    /// ranges are not kept), pass over their voxels; the others start from their kept
+    /// ranges.
     pub fn tables_built(&self) -> usize {
         self.tables_built
     }

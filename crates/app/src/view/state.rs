@@ -181,8 +181,9 @@ impl ViewerState {
     /// preset is made for ([`AutoKind::window`]).
     pub fn set_modality_preset(&mut self, i: usize, name: &str) {
         self.set_preset(i, name);
-        if let Some(v) = self.scene.volumes.get_mut(i) {
-            let range = v.data.value_range();
+        if i < self.scene.volumes.len() {
+            let range = self.value_range(i);
+            let v = &mut self.scene.volumes[i];
             v.window = AutoKind::of(range).window(&v.data, range);
         }
     }
