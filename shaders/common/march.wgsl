@@ -178,7 +178,7 @@ fn gather(x: vec3f) -> Gathered {
     }
     loop {
         let k = pop_slot(&slots);
-        let vs = sample_volume(k, x);
+        let vs = sample_material(k, x);
         if vs.valid {
             g.sigma += vs.material.sigma;
             if !g.dom.valid || vs.material.sigma > g.dom.material.sigma {
@@ -196,6 +196,19 @@ fn gather(x: vec3f) -> Gathered {
         }
     }
     return g;
+}
+
+// The dominant volume's gradient and surfaceness at x, for the shadowed methods (gather
+// samples materials only; Phong asks no gradient of it). The twin keeps every
+// volume's gradient in march::gather (GPU_ONLY in lumivol_render::shader).
+fn with_gradient(g: Gathered, x: vec3f) -> Gathered {
+    var out = g;
+    if METHOD_SHADOWS && g.dom.valid {
+        var dom = g.dom;
+        regradient(g.dom_slot, x, &dom);
+        out.dom = dom;
+    }
+    return out;
 }
 
 // Twin: march::cut_face. The first face entered in [front, t) whose volume has matter
@@ -281,7 +294,15 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
     }
     let cut_lit = METHOD_SHADOWS && cut_found;
     let carry_in = select(carry, cut, cut_lit);
-    let hint = select(light_ratio(g.dom, dir, scene.light_dir, carry_in), cut, cut_lit);
+    // Only the shadowed methods' in-step light asks for the dominant volume's gradient,
+    // and not at a cut, which gives it its own: gather leaves every gradient out.
+    var graded = false;
+    var hint = cut;
+    if !cut_lit {
+        g = with_gradient(g, x);
+        graded = true;
+        hint = light_ratio(g.dom, dir, scene.light_dir, carry_in);
+    }
     let depth = step_depth(origin, dir, front, t, sigma_prev, sigma_t, hint);
     var xl: vec3f;
     var tau: f32;
@@ -298,6 +319,7 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
             if gl.sigma > 0.0 {
                 x = xl;
                 g = gl;
+                graded = false;
             } else {
                 lead_tau = 0.0;
             }
@@ -305,6 +327,7 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
     } else {
         x = origin + depth.centre * dir;
         g = gather(x);
+        graded = false;
         xl = x;
         tau = depth.tau;
         lead_tau = depth.tau_centre;
@@ -319,6 +342,9 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
     let sigma = g.sigma;
     if sigma <= 0.0 || tau <= 0.0 {
         return empty;
+    }
+    if !graded && !cut_lit {
+        g = with_gradient(g, x);
     }
     let sigma_step = tau / length;
     let light = light_sample(xl, sigma);

@@ -2,6 +2,17 @@
 
 
 fn sample_volume(slot: u32, x: vec3f) -> VolumeSample {
+    var vs = sample_material(slot, x);
+    if vs.valid {
+        regradient(slot, x, &vs);
+    }
+    return vs;
+}
+
+// Twin: lumivol_core::sample::sample_material. sample_volume without the gradient (zero,
+// surfaceness 0): what the march's gathers need of every volume, where only the
+// dominant one's gradient is asked for, and only by the shadowed methods.
+fn sample_material(slot: u32, x: vec3f) -> VolumeSample {
     var vs: VolumeSample;
     vs.valid = false;
     let p = to_index(slot, x);
@@ -9,11 +20,7 @@ fn sample_volume(slot: u32, x: vec3f) -> VolumeSample {
         return vs;
     }
     vs.material = classify(slot, sample_s(slot, p));
-    if vs.material.sigma <= 0.0 {
-        return vs;
-    }
-    vs.valid = true;
-    regradient(slot, x, &vs);
+    vs.valid = vs.material.sigma > 0.0;
     return vs;
 }
 

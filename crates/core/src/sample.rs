@@ -28,6 +28,16 @@ pub struct VolumeSample {
 /// shade).
 #[inline]
 pub fn sample_volume(vol: &PreparedVolume, x: Vec3, surface_gradient: f32) -> Option<VolumeSample> {
+    let mut vs = sample_material(vol, x)?;
+    regradient(vol, x, surface_gradient, &mut vs);
+    Some(vs)
+}
+
+/// [`sample_volume`] without the gradient (zero, surfaceness 0): its material only, where
+/// it has matter. The kernels' gathers take every volume's this way and ask the gradient
+/// of the dominant one alone, where the shadowed methods' in-step light needs it.
+#[inline]
+pub fn sample_material(vol: &PreparedVolume, x: Vec3) -> Option<VolumeSample> {
     let p = vol.to_index(x);
     if !vol.inside(p) || majorant_lookup(&vol.majorant, p) == 0.0 || !vol.keeps(x) {
         return None;
@@ -36,13 +46,11 @@ pub fn sample_volume(vol: &PreparedVolume, x: Vec3, surface_gradient: f32) -> Op
     if material.sigma <= 0.0 {
         return None;
     }
-    let mut vs = VolumeSample {
+    Some(VolumeSample {
         material,
         gradient: Vec3::ZERO,
         surfaceness: 0.0,
-    };
-    regradient(vol, x, surface_gradient, &mut vs);
-    Some(vs)
+    })
 }
 
 /// Takes `vs`'s gradient and surfaceness at world point `x` (its material stays).

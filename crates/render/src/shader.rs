@@ -346,6 +346,10 @@ mod tests {
             "march::march_ray's sample: march::gather and march::shade_step",
         ),
         (
+            "with_gradient",
+            "march::gather's samples, which keep every volume's gradient (sample::regradient)",
+        ),
+        (
             "with_slot",
             "march::gather's samples, kept as a set of slots",
         ),
