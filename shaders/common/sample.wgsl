@@ -20,7 +20,8 @@ fn sample_material(slot: u32, x: vec3f) -> VolumeSample {
         return vs;
     }
     vs.material = classify(slot, sample_s(slot, p));
-    vs.valid = vs.material.sigma > 0.0;
+    // As the twin's `sigma <= 0` test: a NaN passes both.
+    vs.valid = !(vs.material.sigma <= 0.0);
     return vs;
 }
 

@@ -1,6 +1,6 @@
 //! What one volume holds at one world point: its material from the transfer function,
 //! its world gradient and surfaceness. Shared by every method and the path tracer.
-//! Twin of `sample_volume` in `shaders/common/volume.wgsl`.
+//! Twin of `shaders/common/sample.wgsl`.
 
 use glam::Vec3;
 

@@ -14,7 +14,7 @@ fn l2_tracks_all_orders_of_scattering_where_l1_cannot() {
     // 10.4 % (fourth session: 8.8, 9.9, 10.4). The
     // issue's targets: ≤ 15 %; at most half of L1's error where the higher orders carry
     // much of the light (the balls: L1 58–70 % from all orders); never above L1's (the
-    // blob, whose surfaces reflect mostly once: L1 14–17 %).
+    // blob, whose surfaces reflect mostly once: L1 18 % in docs/fit_ms.txt).
     let media = [
         (MsShape::Ball, 0.8, 0.3, 1.0, 0.5),
         (MsShape::Blob, 0.8, 0.0, 0.0, 1.0),
