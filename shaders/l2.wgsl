@@ -5,8 +5,10 @@
 
 fn light_sample(x: vec3f, sigma: f32) -> LightSample {
     let tau = shadow_depth(x, scene.light_dir, sigma, ms_tau_stop());
-    let around = surroundings(x);
-    return LightSample(transmittance(tau), tau, around.openness, around.open_dir, around.albedo);
+    // The series take the first directions; the ambient, when on, every one.
+    let count = select(AO_DIRECTION_COUNT, AO_SERIES_COUNT, all(scene.ambient == vec3f(0.0)));
+    let around = surroundings(x, sigma, count);
+    return LightSample(transmittance(tau), tau, around.openness, around.open_dir, around.albedo, around.transmittance);
 }
 
 // (gain G, attenuation kappa) of one colour channel; `series` is the surroundings'

@@ -201,6 +201,9 @@ struct LightSample {
     occlusion: f32,
     open_dir: vec3f,
     surround_albedo: vec3f,
+    // The environment's transmittance along each of AO_DIRECTIONS, faded over the step
+    // by march.wgsl's fade_ambient.
+    ambient: array<f32, AO_DIRECTION_COUNT>,
 }
 
 // One volume's source per unit extinction. Twin: lumivol_core::source::Source.

@@ -347,7 +347,7 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
         g = with_gradient(g, x);
     }
     let sigma_step = tau / length;
-    let light = light_sample(xl, sigma);
+    var light = light_sample(xl, sigma);
     var rate = 0.0;
     var next_carry = carry_in;
     if METHOD_SHADOWS && g.dom.valid {
@@ -359,6 +359,16 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
         }
     }
     let shares = step_shares(sigma_step, rate, length, min(rate / sigma_step * lead_tau, MAX_LEAD));
+    if METHOD_SHADOWS && any(scene.ambient != vec3f(0.0)) {
+        if cut_lit {
+            light = fade_ambient(light, face.yzw, 1.0, dir, shares, lead_tau);
+        } else if g.dom.valid {
+            let n = outward_normal(g.dom);
+            if n.w > 0.0 {
+                light = fade_ambient(light, n.xyz, g.dom.surfaceness, dir, shares, lead_tau);
+            }
+        }
+    }
     // Every volume with matter at x, the dominant one sampled again with the others:
     // one pass of the loop per volume, where a pass apart for the dominant one would
     // cost llvmpipe an empty pass over the others' loop.
@@ -375,6 +385,35 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
         }
     }
     return PointSample(sigma_t, emitted * (sigma_step / sigma), tau, next_carry);
+}
+
+// Twin: march::fade_ambient. Each direction's transmittance of the environment, taken
+// rtau optical depths into the step, faded over the step as the half-space below the
+// outward normal n (weight w: the surfaceness, 1 at a cut) would.
+fn fade_ambient(light: LightSample, n: vec3f, w: f32, dir: vec3f, shares: StepShares, rtau: f32) -> LightSample {
+    var out = light;
+    var k = 0u;
+    loop {
+        let r = w * half_space_ratio(n, dir, AO_DIRECTIONS[k]);
+        if r > 0.0 && out.ambient[k] > 0.0 {
+            let lead = min(r * rtau, MAX_LEAD);
+            out.ambient[k] *= exp(lead) * step_integral(shares.sigma * (1.0 + r), shares.length) / shares.ambient;
+        }
+        k += 1u;
+        if k >= AO_DIRECTION_COUNT {
+            break;
+        }
+    }
+    return out;
+}
+
+// Twin: march::outward_normal. (−∇s/|∇s|, 1), or w = 0 without a usable gradient.
+fn outward_normal(vs: VolumeSample) -> vec4f {
+    let len = length(vs.gradient);
+    if len > GRADIENT_EPS {
+        return vec4f(-vs.gradient / len, 1.0);
+    }
+    return vec4f(0.0);
 }
 
 // Twin: lumivol_core::march::StepShares.

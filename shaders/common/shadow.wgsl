@@ -148,8 +148,8 @@ fn shadow_depth(x: vec3f, dir: vec3f, sigma_start: f32, tau_stop: f32) -> f32 {
 
 fn shadowed_light(x: vec3f, sigma: f32, tau_stop: f32) -> LightSample {
     let tau = shadow_depth(x, scene.light_dir, sigma, tau_stop);
-    let around = ambient_occlusion(x);
-    return LightSample(transmittance(tau), tau, around.openness, around.open_dir, vec3f(0.0));
+    let around = ambient_occlusion(x, sigma);
+    return LightSample(transmittance(tau), tau, around.openness, around.open_dir, vec3f(0.0), around.transmittance);
 }
 
 // Twin: shadow::longer_step. The shadow ray's next step: h, or the longer grow where
@@ -168,11 +168,11 @@ fn transmittance(tau: f32) -> f32 {
     return select(exp(-tau), 0.0, tau >= TAU_OPAQUE);
 }
 
-fn ambient_occlusion(x: vec3f) -> Surroundings {
+fn ambient_occlusion(x: vec3f, sigma: f32) -> Surroundings {
     if all(scene.ambient == vec3f(0.0)) {
-        return Surroundings(1.0, vec3f(0.0), vec3f(0.0));
+        return Surroundings(1.0, vec3f(0.0), vec3f(0.0), AO_OPEN);
     }
-    return surroundings(x);
+    return surroundings(x, sigma, AO_DIRECTION_COUNT);
 }
 
 // Twin: lumivol_core::shadow::Surroundings.
@@ -180,50 +180,75 @@ struct Surroundings {
     openness: f32,
     open_dir: vec3f,
     albedo: vec3f,
+    transmittance: array<f32, AO_DIRECTION_COUNT>,
 }
 
 // Loops that break, not segments written out: llvmpipe runs an `if` whose lanes are
 // all false anyway, while the loop ends once every lane's ray is opaque. Tested at the
 // bottom, as every loop here (traversal.wgsl).
-fn surroundings(x: vec3f) -> Surroundings {
+// The first `count` directions (at least AO_SERIES_COUNT, whose mean and first moment
+// L2's series take).
+fn surroundings(x: vec3f, sigma: f32, count_in: u32) -> Surroundings {
     var open = 0.0;
     var open_dir = vec3f(0.0);
     var met = 0.0;
     var albedo = vec3f(0.0);
+    var each = AO_OPEN;
+    let first = ao_first_segment(sigma);
+    let count = clamp(count_in, AO_SERIES_COUNT, AO_DIRECTION_COUNT);
     var i = 0u;
     loop {
         let d = AO_DIRECTIONS[i];
+        let series = i < AO_SERIES_COUNT;
         var s = 0.0;
         var tau = 0.0;
         // The transmittance before the segment, as a product: one exp per segment.
         var through = 1.0;
+        var len = first;
         var j = 0u;
+        // Past the last box exit every segment would find nothing.
+        let exit = last_exit(x, d);
         loop {
-            let len = AO_SEGMENTS[j];
-            let m = scattering_at(x + (s + 0.5 * len) * d);
-            if m.a > 0.0 {
+            if s >= exit {
+                break;
+            }
+            let len_here = min(len, AO_REACH_MM - s);
+            let m = scattering_at(x + (s + 0.5 * len_here) * d);
+            if m.a > 0.0 && series {
                 // The chance that the first collision falls in this segment.
-                let across = exp(-m.a * len);
-                let first = through * (1.0 - across);
-                met += first;
-                albedo += m.rgb * (first / m.a);
+                let across = exp(-m.a * len_here);
+                let first_hit = through * (1.0 - across);
+                met += first_hit;
+                albedo += m.rgb * (first_hit / m.a);
                 through *= across;
             }
-            tau += m.a * len;
-            s += len;
+            tau += m.a * len_here;
+            s += len_here;
+            len *= 2.0;
             j += 1u;
-            if tau >= TAU_OPAQUE || j >= AO_SEGMENT_COUNT {
+            if tau >= TAU_OPAQUE || s >= AO_REACH_MM || s >= exit || j >= AO_MAX_SEGMENTS {
                 break;
             }
         }
         let t = transmittance(tau);
-        open += t;
-        open_dir += t * d;
+        each[i] = t;
+        if series {
+            open += t;
+            open_dir += t * d;
+        }
         i += 1u;
-        if i >= AO_DIRECTION_COUNT {
+        if i >= count {
             break;
         }
     }
-    let n = f32(AO_DIRECTION_COUNT);
-    return Surroundings(open / n, open_dir / n, select(vec3f(0.0), albedo / met, met > 0.0));
+    let n = f32(AO_SERIES_COUNT);
+    return Surroundings(open / n, open_dir / n, select(vec3f(0.0), albedo / met, met > 0.0), each);
+}
+
+// Twin: shadow::ao_first_segment. SHADOW_START_TAU/sigma within the segment bounds.
+fn ao_first_segment(sigma: f32) -> f32 {
+    if sigma > 0.0 {
+        return clamp(SHADOW_START_TAU / sigma, AO_MIN_FIRST_SEGMENT_MM, AO_FIRST_SEGMENT_MM);
+    }
+    return AO_FIRST_SEGMENT_MM;
 }

@@ -20,7 +20,9 @@ use std::f32::consts::PI;
 use crate::prepared::PreparedScene;
 use crate::sample::VolumeSample;
 use crate::shading::{brdf_cos, facing_normal, phase_split};
-use crate::shadow::{TAU_OPAQUE, shadow_depth, surroundings, transmittance};
+use crate::shadow::{
+    AO_COUNT, AO_SERIES_COUNT, TAU_OPAQUE, shadow_depth, surroundings, transmittance,
+};
 use crate::source::{LightSample, Source, shade_sample};
 
 /// Scale of the multiple-scattering gain `G` at `g = 0` (fitted with the `fit_ms`
@@ -108,13 +110,19 @@ pub fn set_gains(g: MsGains) {
 pub fn light_sample(scene: &PreparedScene, x: Vec3, sigma: f32) -> LightSample {
     let stop = ms_tau_stop(scene.max_albedo, scene.settings.hg_g);
     let tau = shadow_depth(scene, x, scene.light_dir, sigma, stop);
-    let around = surroundings(scene, x);
+    // The series take the first directions; the ambient, when on, every one.
+    let count = match scene.ambient == Vec3::ZERO {
+        true => AO_SERIES_COUNT,
+        false => AO_COUNT,
+    };
+    let around = surroundings(scene, x, sigma, count);
     LightSample {
         transmittance: transmittance(tau),
         optical_depth: tau,
         occlusion: around.openness,
         open_dir: around.open_dir,
         surround_albedo: around.albedo,
+        ambient: around.transmittance,
     }
 }
 

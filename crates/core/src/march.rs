@@ -26,7 +26,8 @@ use crate::path::{PathImage, mean_and_error};
 use crate::prepared::PreparedScene;
 use crate::rng::{frame_seed, pixel_jitter};
 use crate::sample::{GRADIENT_EPS, VolumeSample, sample_volume};
-use crate::source::Source;
+use crate::shadow::AO_DIRECTIONS;
+use crate::source::{LightSample, Source};
 use crate::traversal::{
     empty_skip, entry_faces, extinction_at, next_sample, union_interval, volume_extinction,
 };
@@ -558,6 +559,14 @@ pub fn shade_step(
     // how much more of it arrived at the step's front, as far as MAX_LEAD trusts it.
     let lead = (rate / sigma_step * rtau).min(MAX_LEAD);
     let shares = step_shares(sigma_step, rate, length, lead);
+    let mut light = light;
+    if method.shadows() && scene.ambient != Vec3::ZERO {
+        let below = match face {
+            Some((_, n)) => Some((n, 1.0)),
+            None => dominant(samples).and_then(|d| outward_normal(&d).map(|n| (n, d.surfaceness))),
+        };
+        fade_ambient(&mut light, below, ray.dir, &shares, rtau);
+    }
     let to_eye = -ray.dir;
     let mut emitted = Vec3::ZERO;
     for (i, vs) in samples.iter().enumerate() {
@@ -626,6 +635,41 @@ pub fn emit(vs: &VolumeSample, s: &Source, shares: &StepShares) -> Vec3 {
         e += s.ms * Vec3::new(share(s.ms_rate.x), share(s.ms_rate.y), share(s.ms_rate.z));
     }
     vs.material.sigma * (e + s.ambient * shares.ambient)
+}
+
+/// Fades the environment's transmittance along each of [`AO_DIRECTIONS`], taken
+/// `rtau` optical depths into the step of `shares`, over the step as the half-space
+/// below a face with outward unit normal `n` would, seen along `dir`: matter `u` mm into
+/// the step lies `u·(−d·n)` deep and sees the environment along `d_k` through
+/// `u·(−d·n)/(d_k·n)` mm of matter, so that direction fades at the rate
+/// `w·σ·(−d·n)/(d_k·n)` ([`half_space_ratio`], weighted by `w`: the surfaceness, 1 at a
+/// cut), with the lead `e^{λ_k}` back to the step's front as for the light. Each
+/// transmittance is scaled by that direction's in-step integral over the step's
+/// unfaded one, which [`emit`] applies. `below = None` (no surface): unfaded.
+#[inline]
+pub fn fade_ambient(
+    light: &mut LightSample,
+    below: Option<(Vec3, f32)>,
+    dir: Vec3,
+    shares: &StepShares,
+    rtau: f32,
+) {
+    let Some((n, w)) = below else { return };
+    for (t, d) in light.ambient.iter_mut().zip(AO_DIRECTIONS) {
+        let r = w * half_space_ratio(n, dir, Vec3::from(d));
+        if r > 0.0 && *t > 0.0 {
+            let lead = (r * rtau).min(MAX_LEAD);
+            let faded = step_integral(shares.sigma * (1.0 + r), shares.length);
+            *t *= lead.exp() * faded / shares.ambient;
+        }
+    }
+}
+
+/// The outward unit normal `−∇s/|∇s|` of sample `vs`, `None` without a usable gradient.
+#[inline]
+pub fn outward_normal(vs: &VolumeSample) -> Option<Vec3> {
+    let len = vs.gradient.length();
+    (len > GRADIENT_EPS).then(|| -vs.gradient / len)
 }
 
 /// The volume sample with the largest extinction (the one whose surface shapes the

@@ -12,8 +12,9 @@ use smallvec::SmallVec;
 use crate::camera::Ray;
 use crate::prepared::PreparedScene;
 use crate::source::LightSample;
+pub use crate::source::{AO_COUNT, AO_DIRECTIONS, AO_SERIES_COUNT};
 use crate::traversal::{
-    VolumeValue, empty_skip_of, ray_box, scattering_at, segment_length, volume_majorant,
+    VolumeValue, empty_skip_of, last_exit, ray_box, scattering_at, segment_length, volume_majorant,
     volume_step_depth, volume_value,
 };
 
@@ -30,21 +31,22 @@ pub const TAU_OPAQUE: f32 = 6.9;
 /// start where the majorant allows ([`longer_step`]).
 pub const DIFFUSE_STEP_FACTOR: f32 = 4.0;
 
-/// Directions of the ambient-occlusion estimate: three antipodal pairs of a rotated
-/// orthonormal frame, so a half-space always hides exactly half of them and no pair lies
-/// along a volume's axes.
-pub const AO_DIRECTIONS: [[f32; 3]; 6] = [
-    [0.872_872_1, 0.436_436_06, 0.218_218_03],
-    [-0.872_872_1, -0.436_436_06, -0.218_218_03],
-    [-0.408_248_3, 0.408_248_3, 0.816_496_6],
-    [0.408_248_3, -0.408_248_3, -0.816_496_6],
-    [0.267_261_24, -0.801_783_7, 0.534_522_5],
-    [-0.267_261_24, 0.801_783_7, -0.534_522_5],
-];
+/// How far (world mm) the ambient-occlusion rays look; the rest of the way counts as
+/// clear. Fixed in mm, so no step setting changes it.
+pub const AO_REACH_MM: f32 = 63.0;
 
-/// Lengths (world mm) of the ambient-occlusion ray's segments: each twice the last, so
-/// a ray reaches 63 mm with 6 samples. Fixed in mm, so no step setting changes them.
-pub const AO_SEGMENTS: [f32; 6] = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
+/// The longest first segment (world mm) of an ambient-occlusion ray: each segment is
+/// twice the last, so from a point in clear space (or thin matter) a ray reaches
+/// [`AO_REACH_MM`] with 6 samples (1, 2, 4, …, 32 mm).
+pub const AO_FIRST_SEGMENT_MM: f32 = 1.0;
+
+/// The most segments an ambient-occlusion ray takes: enough to reach [`AO_REACH_MM`]
+/// from the shortest first segment, [`AO_MIN_FIRST_SEGMENT_MM`].
+pub const AO_MAX_SEGMENTS: u32 = 12;
+
+/// The shortest first segment (world mm): `AO_REACH_MM / (2^AO_MAX_SEGMENTS − 1)`, so
+/// matter denser than `SHADOW_START_TAU` over it (16/mm) starts coarser.
+pub const AO_MIN_FIRST_SEGMENT_MM: f32 = AO_REACH_MM / ((1u32 << AO_MAX_SEGMENTS) - 1) as f32;
 
 /// One volume a shadow ray crosses: where along the ray it keeps matter, and its value
 /// at the ray's last point.
@@ -212,13 +214,14 @@ fn crossed_empty_skip(scene: &PreparedScene, spans: &[ShadowSpan], x: Vec3, dir:
 #[inline]
 pub fn shadowed_light(scene: &PreparedScene, x: Vec3, sigma: f32, tau_stop: f32) -> LightSample {
     let tau = shadow_depth(scene, x, scene.light_dir, sigma, tau_stop);
-    let around = ambient_occlusion(scene, x);
+    let around = ambient_occlusion(scene, x, sigma);
     LightSample {
         transmittance: transmittance(tau),
         optical_depth: tau,
         occlusion: around.openness,
         open_dir: around.open_dir,
         surround_albedo: Vec3::ZERO,
+        ambient: around.transmittance,
     }
 }
 
@@ -230,28 +233,32 @@ pub fn transmittance(tau: f32) -> f32 {
 
 /// How the uniform environment reaches world point `x`, as [`surroundings`] estimates
 /// it; fully open when the ambient is off, which then costs nothing.
-pub fn ambient_occlusion(scene: &PreparedScene, x: Vec3) -> Surroundings {
+pub fn ambient_occlusion(scene: &PreparedScene, x: Vec3, sigma: f32) -> Surroundings {
     if scene.ambient == Vec3::ZERO {
         return Surroundings::OPEN;
     }
-    surroundings(scene, x)
+    surroundings(scene, x, sigma, AO_COUNT)
 }
 
-/// What light scattered at a world point meets around it (see [`surroundings`]).
+/// What light scattered at a world point meets around it (see [`surroundings`]): over
+/// the first [`AO_SERIES_COUNT`] directions (L2's series), and the transmittance along
+/// every direction marched.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Surroundings {
-    /// How open the surroundings are (0..1): the mean transmittance over
-    /// [`AO_DIRECTIONS`], the rest of the way past [`AO_SEGMENTS`] taken as clear. `1 −
-    /// openness` is the chance that light scattered isotropically there meets matter
-    /// again within 63 mm.
+    /// How open the surroundings are (0..1): the mean transmittance over the first
+    /// [`AO_SERIES_COUNT`] directions, the rest of the way past [`AO_REACH_MM`] taken as
+    /// clear. `1 − openness` is the chance that light scattered isotropically there
+    /// meets matter again within 63 mm.
     pub openness: f32,
-    /// The transmittance's first moment over the directions, `Σ T_k d_k / 6`, so that
+    /// The transmittance's first moment over those directions, `Σ T_k d_k / 6`, so that
     /// the transmittance towards unit `ω` is about `openness + 3·open_dir·ω` (exact for
     /// a linear function of `ω`): it points to where the surroundings are open.
     pub open_dir: Vec3,
     /// The albedo of the matter that light meets first, averaged over the directions and
     /// segments with the chance of meeting it there; 0 where it meets none.
     pub albedo: Vec3,
+    /// The transmittance along each of [`AO_DIRECTIONS`] (1 past those marched).
+    pub transmittance: [f32; AO_COUNT],
 }
 
 impl Surroundings {
@@ -260,44 +267,74 @@ impl Surroundings {
         openness: 1.0,
         open_dir: Vec3::ZERO,
         albedo: Vec3::ZERO,
+        transmittance: [1.0; AO_COUNT],
     };
 }
 
-/// Marches [`AO_DIRECTIONS`] from world point `x` with midpoint samples of the summed
-/// extinction and albedo over [`AO_SEGMENTS`], each ray stopping once its optical depth
-/// passes [`TAU_OPAQUE`].
-pub fn surroundings(scene: &PreparedScene, x: Vec3) -> Surroundings {
+/// Marches the first `count` of [`AO_DIRECTIONS`] (at least [`AO_SERIES_COUNT`]) from
+/// world point `x` (extinction `sigma` there, per mm)
+/// with midpoint samples of the summed extinction and albedo over segments that double
+/// from [`ao_first_segment`] up to [`AO_REACH_MM`] (at most [`AO_MAX_SEGMENTS`]), each
+/// ray stopping once its optical depth passes [`TAU_OPAQUE`].
+pub fn surroundings(scene: &PreparedScene, x: Vec3, sigma: f32, count: usize) -> Surroundings {
     let (mut open, mut open_dir, mut met, mut albedo) = (0.0, Vec3::ZERO, 0.0, Vec3::ZERO);
-    for d in AO_DIRECTIONS {
+    let mut each = [1.0f32; AO_COUNT];
+    let first = ao_first_segment(sigma);
+    let count = count.clamp(AO_SERIES_COUNT, AO_COUNT);
+    for (k, d) in AO_DIRECTIONS.into_iter().enumerate().take(count) {
+        let series = k < AO_SERIES_COUNT;
         let d = Vec3::from(d);
         // `through`: the transmittance before the segment, kept as a product so each
         // segment costs one exponential.
-        let (mut s, mut tau, mut through) = (0.0f32, 0.0f32, 1.0f32);
-        for len in AO_SEGMENTS {
-            let (scattering, sigma) = scattering_at(scene, x + (s + 0.5 * len) * d);
-            if sigma > 0.0 {
+        // Past the last box exit every segment would find nothing.
+        let exit = last_exit(scene, &Ray { origin: x, dir: d });
+        let (mut s, mut tau, mut through, mut len) = (0.0f32, 0.0f32, 1.0f32, first);
+        for _ in 0..AO_MAX_SEGMENTS {
+            if s >= exit {
+                break;
+            }
+            let len_here = len.min(AO_REACH_MM - s);
+            let (scattering, sigma) = scattering_at(scene, x + (s + 0.5 * len_here) * d);
+            if sigma > 0.0 && series {
                 // The chance that the first collision falls in this segment.
-                let across = (-sigma * len).exp();
+                let across = (-sigma * len_here).exp();
                 let first = through * (1.0 - across);
                 met += first;
                 albedo += scattering * (first / sigma);
                 through *= across;
             }
-            tau += sigma * len;
-            if tau >= TAU_OPAQUE {
+            tau += sigma * len_here;
+            s += len_here;
+            len *= 2.0;
+            if tau >= TAU_OPAQUE || s >= AO_REACH_MM || s >= exit {
                 break;
             }
-            s += len;
         }
         let t = transmittance(tau);
-        open += t;
-        open_dir += t * d;
+        each[k] = t;
+        if series {
+            open += t;
+            open_dir += t * d;
+        }
     }
-    let n = AO_DIRECTIONS.len() as f32;
+    let n = AO_SERIES_COUNT as f32;
     Surroundings {
         openness: open / n,
         open_dir: open_dir / n,
         albedo: if met > 0.0 { albedo / met } else { Vec3::ZERO },
+        transmittance: each,
+    }
+}
+
+/// The first segment (world mm) of the ambient-occlusion rays from a point of extinction
+/// `sigma` (per mm): [`SHADOW_START_TAU`]`/σ` within [`AO_MIN_FIRST_SEGMENT_MM`] and
+/// [`AO_FIRST_SEGMENT_MM`], so the rays resolve how deep the point lies in dense matter,
+/// as the shadow ray does.
+#[inline]
+pub fn ao_first_segment(sigma: f32) -> f32 {
+    match sigma > 0.0 {
+        true => (SHADOW_START_TAU / sigma).clamp(AO_MIN_FIRST_SEGMENT_MM, AO_FIRST_SEGMENT_MM),
+        false => AO_FIRST_SEGMENT_MM,
     }
 }
 
@@ -317,5 +354,14 @@ mod tests {
             Vec3::from(AO_DIRECTIONS[4]),
         );
         assert!(a.dot(b).abs() < 1e-5 && a.dot(c).abs() < 1e-5 && b.dot(c).abs() < 1e-5);
+        // Every direction weighs alike: the second moment is isotropic.
+        let moment = AO_DIRECTIONS
+            .map(Vec3::from)
+            .iter()
+            .fold(glam::Mat3::ZERO, |m, d| {
+                m + glam::Mat3::from_cols(*d * d.x, *d * d.y, *d * d.z)
+            });
+        let iso = glam::Mat3::IDENTITY * (AO_COUNT as f32 / 3.0);
+        assert!(moment.abs_diff_eq(iso, 1e-5), "{moment:?}");
     }
 }

@@ -8,7 +8,7 @@
 use lumivol_core::Method;
 use lumivol_core::march::{ENTRY_MAX_BISECTIONS, THICK_STEP_CELLS};
 use lumivol_core::settings::MAX_SCATTER_SAMPLES;
-use lumivol_core::shadow::{AO_DIRECTIONS, AO_SEGMENTS, SHADOW_START_TAU};
+use lumivol_core::shadow::{AO_DIRECTIONS, AO_MAX_SEGMENTS, SHADOW_START_TAU};
 
 /// llvmpipe's budget of loop iterations per invocation (gallivm's
 /// `LP_MAX_TGSI_LOOP_ITERATIONS`), less a margin for the loops outside the march.
@@ -69,8 +69,7 @@ impl MarchBounds {
             let substeps = (reach + fine).min(u32::MAX as f64) as u64;
             // Per sub-step one loop over the crossed volumes' steps and empty skips
             // and one over their bounds (llvmpipe runs the second's pass even where
-            // the step does not grow); the boxes and first values once per ray; per
-            // ambient segment every volume.
+            // the step does not grow); the boxes and first values once per ray.
             // The crossed volumes are among those the cell lists towards the light.
             let crossed = self.volumes_toward_light.clamp(1, self.volumes.max(1)) as u64;
             // Once per ray: the boxes, the insertion of each crossed volume in order of
@@ -78,7 +77,11 @@ impl MarchBounds {
             // and the first values.
             let per_ray = 2 * crossed + crossed + crossed * (crossed - 1) / 2;
             let shadow = substeps.saturating_mul(1 + 2 * crossed) + per_ray;
-            let ao = AO_DIRECTIONS.len() as u64 * (1 + AO_SEGMENTS.len() as u64 * (1 + v));
+            // Per direction the last box exit over every volume and its segments over
+            // the cell's volumes, then the fade over the step and each volume's
+            // weighting of the directions.
+            let dirs = AO_DIRECTIONS.len() as u64;
+            let ao = dirs * (1 + all + AO_MAX_SEGMENTS as u64 * (1 + v)) + dirs * (1 + v);
             n = n.saturating_add(shadow + ao);
         }
         if method.uses_scatter_samples() {

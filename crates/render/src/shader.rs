@@ -215,14 +215,15 @@ pub fn constants(kernel: Kernel) -> String {
         .iter()
         .map(|d| format!("vec3f({:?}, {:?}, {:?})", d[0], d[1], d[2]))
         .collect();
-    let segs: Vec<String> = shadow::AO_SEGMENTS
-        .iter()
-        .map(|v| format!("{v:?}"))
-        .collect();
+    let open = vec!["1.0".to_string(); dirs.len()];
     s += &u("AO_DIRECTION_COUNT", dirs.len() as u32);
-    s += &u("AO_SEGMENT_COUNT", segs.len() as u32);
+    s += &u("AO_SERIES_COUNT", shadow::AO_SERIES_COUNT as u32);
+    s += &u("AO_MAX_SEGMENTS", shadow::AO_MAX_SEGMENTS);
+    s += &f("AO_REACH_MM", shadow::AO_REACH_MM);
+    s += &f("AO_FIRST_SEGMENT_MM", shadow::AO_FIRST_SEGMENT_MM);
+    s += &f("AO_MIN_FIRST_SEGMENT_MM", shadow::AO_MIN_FIRST_SEGMENT_MM);
     s += &array("AO_DIRECTIONS", "vec3f", &dirs);
-    s += &array("AO_SEGMENTS", "f32", &segs);
+    s += &array("AO_OPEN", "f32", &open);
     s
 }
 
