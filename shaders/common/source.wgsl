@@ -15,9 +15,10 @@ fn shade_sample(vs: VolumeSample, to_eye: vec3f, light: LightSample) -> Source {
 
 // The environment a sample scatters towards the eye: the transmittance along each
 // direction weighted by the first moments of the medium's HG lobe and of the surface's
-// cosine lobe about n (see the twin). Phong's environment is open.
+// cosine lobe about n (see the twin). Phong's environment is open, and with the
+// ambient off every direction is (the twin's test of all of them).
 fn seen_occlusion(light: LightSample, to_eye: vec3f, n: vec3f, p: f32, g: f32) -> f32 {
-    if !METHOD_SHADOWS {
+    if !METHOD_SHADOWS || all(scene.ambient == vec3f(0.0)) {
         return 1.0;
     }
     var surface = 0.0;

@@ -4,7 +4,8 @@
 //! Both march through the summed extinction of all volumes (world mm, per-mm
 //! extinction), jump over empty bricks, and stop once the optical depth passes the
 //! caller's limit. The shadow ray pre-integrates each step between the values at its
-//! ends; the environment's rays take midpoint samples of segments fixed in mm.
+//! ends; the environment's rays take midpoint samples of segments that double from a
+//! first one scaled by the starting point's extinction.
 
 use glam::Vec3;
 use smallvec::SmallVec;
@@ -254,7 +255,8 @@ pub struct Surroundings {
     /// the transmittance towards unit `ω` is about `openness + 3·open_dir·ω` (exact for
     /// a linear function of `ω`): it points to where the surroundings are open.
     pub open_dir: Vec3,
-    /// The albedo of the matter that light meets first, averaged over the directions and
+    /// The albedo of the matter that light meets first, averaged over the series'
+    /// directions (the first [`AO_SERIES_COUNT`]) and
     /// segments with the chance of meeting it there; 0 where it meets none.
     pub albedo: Vec3,
     /// The transmittance along each of [`AO_DIRECTIONS`] (1 past those marched).

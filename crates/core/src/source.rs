@@ -46,13 +46,12 @@ pub struct LightSample {
     /// Optical depth to the light (0 without shadows; at least the stop value where the
     /// shadow ray stopped early).
     pub optical_depth: f32,
-    /// Fraction of the uniform environment that arrives (1 for an unshadowed ambient);
-    /// for L2, the surroundings' openness (`shadow::Surroundings`) even with the ambient
-    /// off.
+    /// The surroundings' openness over the first [`AO_SERIES_COUNT`] directions
+    /// (`shadow::Surroundings::openness`; 1 for an unshadowed ambient), which L2's
+    /// series take, even with the ambient off.
     pub occlusion: f32,
-    /// Where the environment is open (`shadow::Surroundings::open_dir`; 0 for an
-    /// unshadowed ambient): the occlusion's first moment over directions, which
-    /// [`seen_occlusion`] weights by the sample's phase function.
+    /// Its first moment over those directions (`shadow::Surroundings::open_dir`; 0 for
+    /// an unshadowed ambient).
     pub open_dir: Vec3,
     /// Albedo of the matter around the point (`shadow::Surroundings`; L2 only, 0 for the
     /// other methods).
@@ -84,7 +83,8 @@ pub struct Source {
     pub ms: Vec3,
     /// Its rate, relative to the direct light's.
     pub ms_rate: Vec3,
-    /// Light from the environment (does not fade inside the step).
+    /// Light from the environment (its fade inside the step is already in
+    /// [`LightSample::ambient`], by `march::fade_ambient`).
     pub ambient: Vec3,
 }
 
@@ -124,10 +124,10 @@ pub fn shade_sample(
 /// share `p` and HG asymmetry `g`, from the transmittances `T_k` along
 /// `shadow::AO_DIRECTIONS` `d_k` ([`LightSample::ambient`]). Each share weights them by
 /// the first moments of its lobe, which are exact for a transmittance linear in the
-/// direction: the medium share by `(1 − 3g·d_k·v)/6` (light from `d_k` travels along
+/// direction: the medium share by `(1 − 3g·d_k·v)/N` (light from `d_k` travels along
 /// `−d_k`, and HG's mean cosine is `g`: forward-scattering matter sends the eye the
-/// environment behind it), the surface share by `(1 + 2·d_k·n)/6` (the cosine lobe over
-/// the hemisphere about `n`); each clamped to `[0, 1]`.
+/// environment behind it), the surface share by `(1 + 2·d_k·n)/N` (the cosine lobe over
+/// the hemisphere about `n`), `N` = [`AO_COUNT`]; each clamped to `[0, 1]`.
 #[inline]
 pub fn seen_occlusion(light: &LightSample, to_eye: Vec3, n: Vec3, p: f32, g: f32) -> f32 {
     if light.ambient == LightSample::UNSHADOWED.ambient {

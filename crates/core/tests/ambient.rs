@@ -19,7 +19,6 @@ use lumivol_core::media::{MsShape, ms_medium};
 use lumivol_core::path::{PathSettings, render_path};
 use lumivol_core::phase::hg_phase;
 use lumivol_core::prepared::PreparedScene;
-use lumivol_core::shading::brdf_cos;
 use lumivol_core::transfer::{ControlPoint, TransferFunction};
 use lumivol_core::{Camera, Scene, SceneVolume};
 
@@ -51,8 +50,8 @@ fn l1_under_the_environment(shape: MsShape, albedo: f32, g: f32, beta: f32) -> (
 
 #[test]
 fn l1_ambient_matches_single_scattering_of_the_environment() {
-    // (shape, albedo, g, β, relRMSE bound). Measured (noise taken out): 23.0, 15.8,
-    // 0.0, 2.6 %, brightness 1.03–1.09 (before the fourteen directions, their fine
+    // (shape, albedo, g, β, relRMSE bound). Measured (noise taken out, clamped at 0):
+    // 23.0, 15.8, 0.0, 2.6 %, brightness 1.03–1.09 (before the fourteen directions, their fine
     // start and the fade over the step: 22.9, 19.9, 3.8, 4.0 %, 1.04–1.06); with the
     // plain mean over directions the first was 124 % and 2.57× too bright.
     let media = [
@@ -77,8 +76,8 @@ fn surface_ambient_follows_the_cosine_lobe() {
     // The opaque blob with β = 0 (surfaces), its folds seeing each other. Measured
     // (noise taken out): 16.6 % relRMSE, brightness 1.073, with the cosine lobe's first
     // moment faded over each step (`march::fade_ambient`); the plain mean over the six
-    // directions of before, unfaded, gave 32.3 % and 0.73, and the lobe unfaded 1.53
-    // (docs/method.md).
+    // directions of before, unfaded, gave 32.3 % and 0.73, and the lobe unfaded over
+    // those six 1.53 (the twelfth session, 40×40 at 256 spp).
     let (err, ratio) = l1_under_the_environment(MsShape::Blob, 0.8, 0.0, 0.0);
     assert!(err <= 0.25, "relRMSE {err}");
     assert!((0.9..1.15).contains(&ratio), "brightness {ratio}");
@@ -117,11 +116,11 @@ fn half_space_under_the_sky(view: Vec3, scatter: f32, cut: bool) -> Scene {
     scene
 }
 
-/// Single scattering of a unit environment by the half-space seen along `view`: light
+/// Single scattering of a unit environment by the HG half-space seen along `view`: light
 /// from `ω` (upper hemisphere, `μ = ω·z`) reaches a point `s` mm along the view ray
 /// through `s·μ_v/μ` mm of matter, so the view integral gives `μ/(μ + μ_v)`, weighted by
-/// the response (HG, or the BRDF times the cosine about the normal `z`).
-fn sky_single_scattering(scene: &Scene, view: Vec3, surface: bool) -> f64 {
+/// the phase function.
+fn sky_single_scattering(scene: &Scene, view: Vec3) -> f64 {
     let st = &scene.settings;
     let n = 200;
     let mut sum = 0.0f64;
@@ -131,25 +130,32 @@ fn sky_single_scattering(scene: &Scene, view: Vec3, surface: bool) -> f64 {
             let phi = (j as f32 + 0.5) / n as f32 * std::f32::consts::TAU;
             let s = (1.0 - mu * mu).sqrt();
             let w = Vec3::new(s * phi.cos(), s * phi.sin(), mu);
-            let response = match surface {
-                true => brdf_cos(Vec3::Z, view, w, st.specular, st.shininess),
-                false => hg_phase(-w.dot(view), st.hg_g),
-            };
-            sum += (response * mu / (mu + view.z)) as f64;
+            sum += (hg_phase(-w.dot(view), st.hg_g) * mu / (mu + view.z)) as f64;
         }
     }
     ALBEDO as f64 * sum * (std::f64::consts::TAU / (n * n) as f64)
 }
 
+/// The mean red radiance of the single-scattering path tracer's 12×12 image (512 spp).
+fn path_traced(scene: &Scene) -> f64 {
+    let ps = PathSettings {
+        spp: 512,
+        max_depth: 1,
+    };
+    let truth = render_path(&PreparedScene::new(scene), ps, 12, 12, &|_| {});
+    truth.mean.pixels.iter().map(|p| p[0] as f64).sum::<f64>() / 144.0
+}
+
 /// The environment's light on a dense half-space does not depend on the step (issue:
-/// accuracy, parts 1 and 3), and is near the exact single scattering: σΔ from 0.1 to
-/// 20, three view angles, HG matter below a data face and below a cut, and surfaces
-/// below a data face (a cut through uniform data has no surface: the path tracer, too,
-/// scatters there by HG). Measured (2026-12-21): HG 0.88–1.05 of the exact answer,
-/// surfaces 0.77–1.12 (the fourteen directions' quadrature of the cosine lobe: dark seen
-/// head-on, bright at grazing), and across the steps at most 1.13× apart. Before the
-/// ambient was faded over the step and its rays resolved the lit layer, HG matter was
-/// 1.31–3.20× the answer and surfaces 0.52–1.16, both growing with the step.
+/// accuracy, parts 1 and 3), and is near the truth: σΔ from 0.1 to 20, three view
+/// angles. HG matter below a data face and below a cut, against the exact answer; a
+/// TF with β = 0 below a data face against the single-scattering path tracer, because
+/// its surfaceness lies only where the face's gradient does (about 0.35 mm) and the
+/// matter below scatters by HG (a cut through uniform data has no surface at all).
+/// Measured (2026-12-21): HG 0.88–1.05 of the exact answer, β = 0 0.90–1.13 of the path
+/// tracer's (darker head-on, brighter at grazing), and across the steps at most 1.13× apart. Before the ambient was faded
+/// over the step and its rays resolved the lit layer, HG matter was 1.31–3.20× the
+/// answer, growing with the step.
 #[test]
 fn the_environment_on_a_half_space_at_any_step() {
     for (scatter, cut) in [(1.0, false), (1.0, true), (0.0, false)] {
@@ -157,7 +163,10 @@ fn the_environment_on_a_half_space_at_any_step() {
             let side = (1.0 - mu_v * mu_v).sqrt();
             let view = Vec3::new(0.8 * side, 0.6 * side, mu_v).normalize();
             let scene = half_space_under_the_sky(view, scatter, cut);
-            let exact = sky_single_scattering(&scene, view, scatter == 0.0);
+            let exact = match scatter == 0.0 {
+                true => path_traced(&scene),
+                false => sky_single_scattering(&scene, view),
+            };
             let mut ratios = Vec::new();
             for tau_step in [0.1f32, 1.0, 5.0, 20.0] {
                 let mut s = scene.clone();

@@ -10,8 +10,8 @@ use lumivol_core::prepared::PreparedScene;
 
 #[test]
 fn l2_tracks_all_orders_of_scattering_where_l1_cannot() {
-    // Measured at 256 spp, 40×40 (docs/fit_ms.txt, twentieth session): L2 8.2 %, 9.7 %,
-    // 10.4 % (fourth session: 8.8, 9.9, 10.4). The
+    // Measured at 256 spp, 40×40 (docs/fit_ms.txt, twenty-first session): L2 8.2 %,
+    // 10.0 %, 10.4 % (twentieth session: 8.2, 9.7, 10.4; fourth: 8.8, 9.9, 10.4). The
     // issue's targets: ≤ 15 %; at most half of L1's error where the higher orders carry
     // much of the light (the balls: L1 58–70 % from all orders); never above L1's (the
     // blob, whose surfaces reflect mostly once: L1 18 % in docs/fit_ms.txt).
