@@ -135,11 +135,11 @@ fn emission_median(tau: f32, ratio: f32) -> f32 {
 
 // The half-space ratio, or -1 without a usable gradient (Rust: None).
 fn surface_ratio(vs: VolumeSample, dir: vec3f, to_light: vec3f) -> f32 {
-    let len = length(vs.gradient);
-    if len <= GRADIENT_EPS {
+    let n = outward_normal(vs);
+    if n.w <= 0.0 {
         return -1.0;
     }
-    return half_space_ratio(-vs.gradient / len, dir, to_light);
+    return half_space_ratio(n.xyz, dir, to_light);
 }
 
 // The half-space ratio below a face with outward unit normal n.
@@ -392,12 +392,13 @@ fn sample_point(origin: vec3f, dir: vec3f, front_in: f32, t: f32, sigma_prev_in:
 // outward normal n (weight w: the surfaceness, 1 at a cut) would.
 fn fade_ambient(light: LightSample, n: vec3f, w: f32, dir: vec3f, shares: StepShares, rtau: f32) -> LightSample {
     var out = light;
+    let per_unfaded = 1.0 / shares.ambient;
     var k = 0u;
     loop {
         let r = w * half_space_ratio(n, dir, AO_DIRECTIONS[k]);
         if r > 0.0 && out.ambient[k] > 0.0 {
             let lead = min(r * rtau, MAX_LEAD);
-            out.ambient[k] *= exp(lead) * step_integral(shares.sigma * (1.0 + r), shares.length) / shares.ambient;
+            out.ambient[k] *= exp(lead) * step_integral(shares.sigma * (1.0 + r), shares.length) * per_unfaded;
         }
         k += 1u;
         if k >= AO_DIRECTION_COUNT {

@@ -475,27 +475,93 @@ fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
     std::fs::write(path, s).with_context(|| format!("{}", path.display()))
 }
 
-/// Each method at its default setting beside the truth it is judged against, each
-/// image upscaled to at least 256 pixels wide: the top row is truth, method, truth,
-/// method, …; the row below holds 4 × |method − truth| under each method.
+/// Full scale of the strips' error maps: a pixel whose largest channel differs from
+/// the truth's by this much radiance (a quarter of the plain encoding's white) takes
+/// the colour map's top.
+const STRIP_ERROR_FULL_SCALE: f32 = 0.25;
+
+/// The strip of one scene: each method at its default beside the truth it approximates,
+/// each labelled (the method's relRMSE against that truth), with a colour-mapped
+/// `|method − truth|` (viridis, largest channel, 0 … [`STRIP_ERROR_FULL_SCALE`]; black
+/// where neither holds light) under the method and the colour bar at the bottom;
+/// upscaled to panels at least 256 pixels wide.
 fn strip(gt_ms: &Image, gt_ss: &Image, imgs: &[(Method, Image)], path: &Path) -> Result<()> {
+    use plotters::prelude::*;
+    register_font();
+    let plot = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("{}: {e}", path.display());
     let scale = 256u32.div_ceil(gt_ms.width.max(1)).max(1);
-    let blank = Image::new(gt_ms.width, gt_ms.height);
-    let (mut top, mut bottom) = (Vec::new(), Vec::new());
-    for (m, img) in imgs {
-        let gt = if m.truth() == Truth::Multiple {
-            gt_ms
-        } else {
-            gt_ss
+    let (pw, ph) = (gt_ms.width * scale, gt_ms.height * scale);
+    const LABEL: u32 = 26;
+    const BAR: u32 = 44;
+    const GAP: u32 = 10;
+    let n = imgs.len().max(1) as u32;
+    let size = (n * 2 * pw + (n - 1) * GAP, 2 * (LABEL + ph) + BAR);
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&BLACK).map_err(plot)?;
+    let font = ("sans-serif", 17).into_font().color(&WHITE);
+    let text = |t: &str, x: u32, y: u32| root.draw_text(t, &font, (x as i32 + 4, y as i32 + 4));
+    let blit = |x0: u32, y0: u32, px: &dyn Fn(u32, u32) -> RGBColor| {
+        for y in 0..ph {
+            for x in 0..pw {
+                root.draw_pixel(
+                    ((x0 + x) as i32, (y0 + y) as i32),
+                    &px(x / scale, y / scale),
+                )?;
+            }
+        }
+        Ok(())
+    };
+    let colour = |img: &Image| {
+        let rgb = img.to_srgb8();
+        let w = img.width;
+        move |x: u32, y: u32| {
+            let i = 3 * (y * w + x) as usize;
+            RGBColor(rgb[i], rgb[i + 1], rgb[i + 2])
+        }
+    };
+    for (i, (m, img)) in imgs.iter().enumerate() {
+        let (gt, which) = match m.truth() {
+            Truth::Multiple => (gt_ms, "all orders"),
+            Truth::Single => (gt_ss, "single scattering"),
         };
-        top.push(gt.clone());
-        top.push(img.clone());
-        bottom.push(blank.clone());
-        bottom.push(img.error_map(gt, 4.0));
+        let err = compare(img, gt, true)?.rel_rmse;
+        let x0 = i as u32 * (2 * pw + GAP);
+        text(&format!("truth: {which}"), x0, 0).map_err(plot)?;
+        text(&format!("{}: {:.1} %", m.label(), 100.0 * err), x0 + pw, 0).map_err(plot)?;
+        blit(x0, LABEL, &colour(gt)).map_err(plot)?;
+        blit(x0 + pw, LABEL, &colour(img)).map_err(plot)?;
+        text(&format!("|{} − truth|", m.name()), x0 + pw, LABEL + ph).map_err(plot)?;
+        let error = |x: u32, y: u32| {
+            let (a, b) = (img.get(x, y), gt.get(x, y));
+            let e = (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f32::max);
+            // Where neither holds any light (the background), black, as above it.
+            let dark = a[..3].iter().chain(&b[..3]).all(|&v| v == 0.0);
+            match dark {
+                true => BLACK,
+                false => ViridisRGB::get_color((e / STRIP_ERROR_FULL_SCALE).clamp(0.0, 1.0)),
+            }
+        };
+        blit(x0 + pw, 2 * LABEL + ph, &error).map_err(plot)?;
     }
-    let row = |v: &[Image]| Image::hstack(&v.iter().collect::<Vec<_>>());
-    let grid = Image::vstack(&[&row(&top), &row(&bottom)]);
-    Ok(grid.upscale(scale).save(path)?)
+    // The colour bar, under the first truth.
+    let (bx, by, bw) = (4u32, 2 * (LABEL + ph) + 4, pw.min(size.0) - 8);
+    for x in 0..bw {
+        let c = ViridisRGB::get_color(x as f32 / (bw - 1).max(1) as f32);
+        root.draw(&Rectangle::new(
+            [
+                (bx as i32 + x as i32, by as i32),
+                (bx as i32 + x as i32 + 1, by as i32 + 14),
+            ],
+            c.filled(),
+        ))
+        .map_err(plot)?;
+    }
+    let label = format!(
+        "|method − truth|, largest channel: 0 … {STRIP_ERROR_FULL_SCALE} radiance (display white = 1)"
+    );
+    text(&label, bx, by + 14).map_err(plot)?;
+    root.present().map_err(plot)?;
+    Ok(())
 }
 
 /// Registers egui's Ubuntu Light as the charts' sans-serif font (once).

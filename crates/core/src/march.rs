@@ -542,7 +542,8 @@ pub fn shade_step(
     }
     let sigma_step = tau / length;
     let light = method.light_sample(scene, xl, sigma);
-    let (rate, next_carry) = match (method.shadows(), dominant(samples)) {
+    let dom = dominant(samples);
+    let (rate, next_carry) = match (method.shadows(), dom) {
         (true, Some(d)) => {
             let ratio = surface_ratio(&d, ray.dir, scene.light_dir);
             let rate = match cut {
@@ -563,7 +564,7 @@ pub fn shade_step(
     if method.shadows() && scene.ambient != Vec3::ZERO {
         let below = match face {
             Some((_, n)) => Some((n, 1.0)),
-            None => dominant(samples).and_then(|d| outward_normal(&d).map(|n| (n, d.surfaceness))),
+            None => dom.and_then(|d| outward_normal(&d).map(|n| (n, d.surfaceness))),
         };
         fade_ambient(&mut light, below, ray.dir, &shares, rtau);
     }
@@ -655,12 +656,13 @@ pub fn fade_ambient(
     rtau: f32,
 ) {
     let Some((n, w)) = below else { return };
+    let per_unfaded = 1.0 / shares.ambient;
     for (t, d) in light.ambient.iter_mut().zip(AO_DIRECTIONS) {
         let r = w * half_space_ratio(n, dir, Vec3::from(d));
         if r > 0.0 && *t > 0.0 {
             let lead = (r * rtau).min(MAX_LEAD);
             let faded = step_integral(shares.sigma * (1.0 + r), shares.length);
-            *t *= lead.exp() * faded / shares.ambient;
+            *t *= lead.exp() * faded * per_unfaded;
         }
     }
 }
@@ -712,11 +714,7 @@ pub fn light_ratio(
 /// not go deeper. `None` without a usable gradient.
 #[inline]
 pub fn surface_ratio(vs: &VolumeSample, dir: Vec3, to_light: Vec3) -> Option<f32> {
-    let len = vs.gradient.length();
-    if len <= GRADIENT_EPS {
-        return None;
-    }
-    Some(half_space_ratio(-vs.gradient / len, dir, to_light))
+    outward_normal(vs).map(|n| half_space_ratio(n, dir, to_light))
 }
 
 /// The half-space ratio below a face with outward unit normal `n`, seen along `dir` and

@@ -30,7 +30,8 @@ macro_rules! methods {
             module: $module:ident,
             truth: $truth:ident,
             shadows: $shadows:literal,
-            scatter_samples: $samples:literal $(,)?
+            scatter_samples: $samples:literal,
+            series: $series:literal $(,)?
         }
     ),* $(,)?) => {
         /// An interactive rendering model (the path tracer is separate: [`crate::path`]).
@@ -96,6 +97,12 @@ macro_rules! methods {
             pub fn uses_scatter_samples(self) -> bool {
                 match self { $(Method::$arm => $samples,)* }
             }
+
+            /// Whether its light marches the first `AO_SERIES_COUNT` occlusion
+            /// directions even with the ambient off (L2's multiple-scattering series).
+            pub fn uses_series(self) -> bool {
+                match self { $(Method::$arm => $series,)* }
+            }
         }
     };
 }
@@ -104,24 +111,24 @@ methods! {
     /// Local shading, no shadows: the light arrives unattenuated everywhere.
     Phong {
         name: "phong", label: "Phong", module: phong, truth: Single,
-        shadows: false, scatter_samples: false,
+        shadows: false, scatter_samples: false, series: false,
     },
     /// Phong's source term lit through a shadow ray to the light, with occluded
     /// ambient: single scattering with shadows.
     L1 {
         name: "l1", label: "L1 shadows", module: l1, truth: Single,
-        shadows: true, scatter_samples: false,
+        shadows: true, scatter_samples: false, series: false,
     },
     /// The paper's reading of L2: L1 plus the gradient-guided scatter samples.
     L2Paper {
         name: "l2-paper", label: "L2 (paper)", module: l2_paper, truth: Multiple,
-        shadows: true, scatter_samples: true,
+        shadows: true, scatter_samples: true, series: false,
     },
     /// L1 plus all higher orders of scattering, from the shadow ray's optical depth and
     /// the surroundings that the occlusion rays see.
     L2 {
         name: "l2", label: "L2 multiple scattering", module: l2, truth: Multiple,
-        shadows: true, scatter_samples: false,
+        shadows: true, scatter_samples: false, series: true,
     },
 }
 

@@ -8,7 +8,7 @@
 use lumivol_core::Method;
 use lumivol_core::march::{ENTRY_MAX_BISECTIONS, THICK_STEP_CELLS};
 use lumivol_core::settings::MAX_SCATTER_SAMPLES;
-use lumivol_core::shadow::{AO_DIRECTIONS, AO_MAX_SEGMENTS, SHADOW_START_TAU};
+use lumivol_core::shadow::{AO_DIRECTIONS, AO_MAX_SEGMENTS, AO_SERIES_COUNT, SHADOW_START_TAU};
 
 /// llvmpipe's budget of loop iterations per invocation (gallivm's
 /// `LP_MAX_TGSI_LOOP_ITERATIONS`), less a margin for the loops outside the march.
@@ -40,6 +40,10 @@ pub struct MarchBounds {
     /// ([`lumivol_core::world_grid::WorldGrid::most_toward_light`]): what a shadow ray's
     /// loops visit.
     pub volumes_toward_light: usize,
+    /// Whether the environment lights the scene: only then do the shadowed methods
+    /// march every occlusion direction, fade it and weight it per volume (L2's series
+    /// march the first `AO_SERIES_COUNT` without it).
+    pub ambient: bool,
 }
 
 impl MarchBounds {
@@ -78,10 +82,18 @@ impl MarchBounds {
             let per_ray = 2 * crossed + crossed + crossed * (crossed - 1) / 2;
             let shadow = substeps.saturating_mul(1 + 2 * crossed) + per_ray;
             // Per direction the last box exit over every volume and its segments over
-            // the cell's volumes, then the fade over the step and each volume's
-            // weighting of the directions.
-            let dirs = AO_DIRECTIONS.len() as u64;
-            let ao = dirs * (1 + all + AO_MAX_SEGMENTS as u64 * (1 + v)) + dirs * (1 + v);
+            // the cell's volumes, then, with the environment on, the fade over the
+            // step and each volume's weighting of the directions.
+            let dirs = match (self.ambient, method.uses_series()) {
+                (true, _) => AO_DIRECTIONS.len(),
+                (false, true) => AO_SERIES_COUNT,
+                (false, false) => 0,
+            } as u64;
+            let weighting = match self.ambient {
+                true => dirs * (1 + v),
+                false => 0,
+            };
+            let ao = dirs * (1 + all + AO_MAX_SEGMENTS as u64 * (1 + v)) + weighting;
             n = n.saturating_add(shadow + ao);
         }
         if method.uses_scatter_samples() {
@@ -144,6 +156,7 @@ mod tests {
             volumes: 2,
             volumes_here: 2,
             volumes_toward_light: 2,
+            ambient: true,
         }
     }
 
@@ -176,6 +189,30 @@ mod tests {
         b.volumes_here = 100;
         b.volumes_toward_light = 100;
         assert_eq!(b.iterations_per_sample(Method::L1), all);
+    }
+
+    /// With the ambient off L1 marches no occlusion ray and L2 only its series' six;
+    /// Phong marches none either way.
+    #[test]
+    fn the_ambient_off_counts_only_the_occlusion_rays_marched() {
+        let on = bounds(0.5, 1.0);
+        let off = MarchBounds {
+            ambient: false,
+            ..on
+        };
+        let segments = AO_MAX_SEGMENTS as u64 * 3;
+        let l1 = on.iterations_per_sample(Method::L1) - off.iterations_per_sample(Method::L1);
+        assert_eq!(l1, AO_DIRECTIONS.len() as u64 * (3 + segments + 3));
+        let l2 = on.iterations_per_sample(Method::L2) - off.iterations_per_sample(Method::L2);
+        let unmarched = (AO_DIRECTIONS.len() - AO_SERIES_COUNT) as u64;
+        assert_eq!(
+            l2,
+            unmarched * (3 + segments) + AO_DIRECTIONS.len() as u64 * 3
+        );
+        assert_eq!(
+            on.iterations_per_sample(Method::Phong),
+            off.iterations_per_sample(Method::Phong)
+        );
     }
 
     #[test]

@@ -341,6 +341,7 @@ impl Renderer {
                 self.queue
                     .write_buffer(&b.volumes, 0, bytemuck::cast_slice(&b.records));
             }
+            b.bounds.ambient = scene.light.ambient != [0.0; 3];
             b.bounds.step_mm = scene.settings.step_mm;
             b.bounds.shadow_step_mm = scene.settings.shadow_step_mm;
             let (lo, hi) = scene.world_bounds().expect("validated: has volumes");
@@ -425,6 +426,7 @@ impl Renderer {
             volumes: prepared.volumes.len(),
             volumes_here: grid.most_here(),
             volumes_toward_light: grid.most_toward_light(),
+            ambient: scene.light.ambient != [0.0; 3],
         };
         let u = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
         let s = wgpu::BufferUsages::STORAGE;
