@@ -489,6 +489,18 @@ fn strip(gt_ms: &Image, gt_ss: &Image, imgs: &[(Method, Image)], path: &Path) ->
     use plotters::prelude::*;
     register_font();
     let plot = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("{}: {e}", path.display());
+    let dims = |i: &Image| (i.width, i.height);
+    if let Some(other) = std::iter::once(gt_ss)
+        .chain(imgs.iter().map(|(_, i)| i))
+        .find(|i| dims(i) != dims(gt_ms))
+    {
+        anyhow::bail!(
+            "{}: an image of {:?} beside a truth of {:?}",
+            path.display(),
+            dims(other),
+            dims(gt_ms)
+        );
+    }
     let scale = 256u32.div_ceil(gt_ms.width.max(1)).max(1);
     let (pw, ph) = (gt_ms.width * scale, gt_ms.height * scale);
     const LABEL: u32 = 26;

@@ -83,17 +83,20 @@ impl MarchBounds {
             let shadow = substeps.saturating_mul(1 + 2 * crossed) + per_ray;
             // Per direction the last box exit over every volume and its segments over
             // the cell's volumes, then, with the environment on, the fade over the
-            // step and each volume's weighting of the directions.
-            let dirs = match (self.ambient, method.uses_series()) {
-                (true, _) => AO_DIRECTIONS.len(),
-                (false, true) => AO_SERIES_COUNT,
-                (false, false) => 0,
-            } as u64;
+            // step and each volume's weighting of the directions. With it off, the
+            // code skipped at run time still costs llvmpipe a pass per loop (it runs
+            // branches whose lanes are all false): the unmarched rays' four nested
+            // loops, the fade's two call sites and each volume's weighting.
+            let (dirs, skipped) = match (self.ambient, method.uses_series()) {
+                (true, _) => (AO_DIRECTIONS.len() as u64, 0),
+                (false, true) => (AO_SERIES_COUNT as u64, 2 + v),
+                (false, false) => (0, 4 + 2 + v),
+            };
             let weighting = match self.ambient {
                 true => dirs * (1 + v),
                 false => 0,
             };
-            let ao = dirs * (1 + all + AO_MAX_SEGMENTS as u64 * (1 + v)) + weighting;
+            let ao = dirs * (1 + all + AO_MAX_SEGMENTS as u64 * (1 + v)) + weighting + skipped;
             n = n.saturating_add(shadow + ao);
         }
         if method.uses_scatter_samples() {
@@ -191,8 +194,9 @@ mod tests {
         assert_eq!(b.iterations_per_sample(Method::L1), all);
     }
 
-    /// With the ambient off L1 marches no occlusion ray and L2 only its series' six;
-    /// Phong marches none either way.
+    /// With the ambient off L1 marches no occlusion ray and L2 only its series' six,
+    /// though the skipped loops still cost a pass each (v = 2 volumes here); Phong
+    /// marches none either way.
     #[test]
     fn the_ambient_off_counts_only_the_occlusion_rays_marched() {
         let on = bounds(0.5, 1.0);
@@ -202,12 +206,15 @@ mod tests {
         };
         let segments = AO_MAX_SEGMENTS as u64 * 3;
         let l1 = on.iterations_per_sample(Method::L1) - off.iterations_per_sample(Method::L1);
-        assert_eq!(l1, AO_DIRECTIONS.len() as u64 * (3 + segments + 3));
+        assert_eq!(
+            l1,
+            AO_DIRECTIONS.len() as u64 * (3 + segments + 3) - (6 + 2)
+        );
         let l2 = on.iterations_per_sample(Method::L2) - off.iterations_per_sample(Method::L2);
         let unmarched = (AO_DIRECTIONS.len() - AO_SERIES_COUNT) as u64;
         assert_eq!(
             l2,
-            unmarched * (3 + segments) + AO_DIRECTIONS.len() as u64 * 3
+            unmarched * (3 + segments) + AO_DIRECTIONS.len() as u64 * 3 - (2 + 2)
         );
         assert_eq!(
             on.iterations_per_sample(Method::Phong),
