@@ -543,20 +543,21 @@ fn strip(gt_ms: &Image, gt_ss: &Image, imgs: &[(Method, Image)], path: &Path) ->
         blit(x0, LABEL, &colour(gt)).map_err(plot)?;
         blit(x0 + pw, LABEL, &colour(img)).map_err(plot)?;
         text(&format!("|{} − truth|", m.name()), x0 + pw, LABEL + ph).map_err(plot)?;
+        // The largest channel's difference in units of the full scale.
+        let scaled = img.error_map(gt, 1.0 / STRIP_ERROR_FULL_SCALE);
         let error = |x: u32, y: u32| {
             let (a, b) = (img.get(x, y), gt.get(x, y));
-            let e = (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f32::max);
             // Where neither holds any light (the background), black, as above it.
             let dark = a[..3].iter().chain(&b[..3]).all(|&v| v == 0.0);
             match dark {
                 true => BLACK,
-                false => ViridisRGB::get_color((e / STRIP_ERROR_FULL_SCALE).clamp(0.0, 1.0)),
+                false => ViridisRGB::get_color(scaled.get(x, y)[0].clamp(0.0, 1.0)),
             }
         };
         blit(x0 + pw, 2 * LABEL + ph, &error).map_err(plot)?;
     }
     // The colour bar, under the first truth.
-    let (bx, by, bw) = (4u32, 2 * (LABEL + ph) + 4, pw.min(size.0) - 8);
+    let (bx, by, bw) = (4u32, 2 * (LABEL + ph) + 4, pw - 8);
     for x in 0..bw {
         let c = ViridisRGB::get_color(x as f32 / (bw - 1).max(1) as f32);
         root.draw(&Rectangle::new(

@@ -87,16 +87,15 @@ impl MarchBounds {
             // code skipped at run time still costs llvmpipe a pass per loop (it runs
             // branches whose lanes are all false): the unmarched rays' four nested
             // loops, the fade's two call sites and each volume's weighting.
-            let (dirs, skipped) = match (self.ambient, method.uses_series()) {
-                (true, _) => (AO_DIRECTIONS.len() as u64, 0),
+            let (dirs, after) = match (self.ambient, method.uses_series()) {
+                (true, _) => (
+                    AO_DIRECTIONS.len() as u64,
+                    AO_DIRECTIONS.len() as u64 * (1 + v),
+                ),
                 (false, true) => (AO_SERIES_COUNT as u64, 2 + v),
                 (false, false) => (0, 4 + 2 + v),
             };
-            let weighting = match self.ambient {
-                true => dirs * (1 + v),
-                false => 0,
-            };
-            let ao = dirs * (1 + all + AO_MAX_SEGMENTS as u64 * (1 + v)) + weighting + skipped;
+            let ao = dirs * (1 + all + AO_MAX_SEGMENTS as u64 * (1 + v)) + after;
             n = n.saturating_add(shadow + ao);
         }
         if method.uses_scatter_samples() {
